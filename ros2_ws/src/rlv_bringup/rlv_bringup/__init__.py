@@ -1,0 +1,1 @@
+"""Scenarios, the in-process reference closed loop, the node-graph launcher, summaries, plots and benchmarks."""

@@ -1,0 +1,1 @@
+"""ROS-agnostic core of rlv_common (never imports rclpy or any *_msgs package)."""

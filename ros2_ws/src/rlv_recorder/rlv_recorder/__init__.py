@@ -1,0 +1,1 @@
+"""rosbag2 MCAP recorder and replay nodes and bag inspection tools."""

@@ -1,0 +1,26 @@
+# Sourced by every entry script: the project's venv, the ament index, and loopback-only DDS.
+# Usage: source "$(dirname "$0")/env.sh"   (nothing to source by hand: every script does it)
+RLV_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+export RLV_ROOT
+export RLV_VENV="${RLV_VENV:-$RLV_ROOT/.venv}"
+# DDS must never discover or send on any interface other than loopback.
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+unset ROS_STATIC_PEERS
+# A domain of its own unless the caller chose one (e.g. to watch a run from another shell):
+# derived from the PID so that parallel runs do not cross-talk. Fast DDS supports 0..101.
+if [ -z "${ROS_DOMAIN_ID:-}" ]; then
+  export ROS_DOMAIN_ID=$(( ($$ % 100) + 1 ))
+fi
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+export PYTHONUNBUFFERED=1
+export MPLBACKEND=Agg
+rlv_activate() {
+  # shellcheck disable=SC1091
+  source "$RLV_VENV/bin/activate"
+  export AMENT_PREFIX_PATH="$RLV_VENV"
+}
+rlv_ensure_setup() {
+  # Runs scripts/setup.sh when the venv is missing or stale (it is a no-op when fresh).
+  bash "$RLV_ROOT/scripts/setup.sh" --quiet-if-fresh || exit $?
+  rlv_activate
+}

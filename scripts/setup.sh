@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# One-command setup on a fresh machine: creates .venv/, installs the pinned requirements and
+# installs the workspace packages (ros2_ws/src/*) into it. Idempotent: when nothing changed
+# since the last run it returns in well under a second.
+set -euo pipefail
+source "$(dirname "$0")/env.sh"
+quiet_if_fresh=0
+[ "${1:-}" = "--quiet-if-fresh" ] && quiet_if_fresh=1
+cd "$RLV_ROOT"
+stamp_dir="$RLV_VENV/.rlv-stamps"
+python_bin="${PYTHON:-python3}"
+
+filter_pip_noise() { grep -v -E "^WARNING: Location '.*' is ignored" || true; }
+
+req_hash=$(sha256sum requirements.txt | cut -d' ' -f1)
+src_hash=$(find ros2_ws/src -type f \( -name '*.py' -o -name '*.xml' -o -name '*.cfg' -o -name '*.yaml' \
+  -o -name '*.csv' -o -name '*.npz' -o -path '*/resource/*' \) -not -path '*/__pycache__/*' -not -path '*/build/*' -not -path '*.egg-info/*' -print0 \
+  | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)
+
+if [ -f "$stamp_dir/requirements" ] && [ "$(cat "$stamp_dir/requirements")" = "$req_hash" ] \
+   && [ -f "$stamp_dir/sources" ] && [ "$(cat "$stamp_dir/sources")" = "$src_hash" ]; then
+  [ "$quiet_if_fresh" = 1 ] || echo "setup: .venv is up to date ($RLV_VENV)"
+  exit 0
+fi
+
+start=$(date +%s)
+if [ ! -x "$RLV_VENV/bin/python" ]; then
+  echo "setup: creating $RLV_VENV with $($python_bin --version)"
+  "$python_bin" -m venv "$RLV_VENV"
+fi
+mkdir -p "$stamp_dir"
+if [ ! -f "$stamp_dir/requirements" ] || [ "$(cat "$stamp_dir/requirements")" != "$req_hash" ]; then
+  echo "setup: installing pinned requirements (requirements.txt)"
+  "$RLV_VENV/bin/pip" install -q --disable-pip-version-check -r requirements.txt 2>&1 | filter_pip_noise
+  echo "$req_hash" > "$stamp_dir/requirements"
+  rm -f "$stamp_dir/sources"
+fi
+echo "setup: installing workspace packages from ros2_ws/src"
+pkgs=()
+for p in ros2_ws/src/*/; do [ -f "$p/package.xml" ] && pkgs+=("$p"); done
+# Non-editable installs: `pip install -e` would skip data_files (share/<pkg>, the ament index).
+"$RLV_VENV/bin/pip" install -q --disable-pip-version-check --no-deps --no-build-isolation \
+  --force-reinstall "${pkgs[@]}" 2>&1 | filter_pip_noise
+AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder" \
+  || { echo "setup: the installed packages do not import" >&2; exit 1; }
+echo "$src_hash" > "$stamp_dir/sources"
+echo "setup: done in $(( $(date +%s) - start )) s; venv size $(du -sh "$RLV_VENV" | cut -f1)"
