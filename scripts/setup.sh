@@ -13,12 +13,30 @@ python_bin="${PYTHON:-python3}"
 filter_pip_noise() { grep -v -E "^WARNING: Location '.*' is ignored" || true; }
 
 req_hash=$(sha256sum requirements.txt | cut -d' ' -f1)
-src_hash=$(find ros2_ws/src -type f \( -name '*.py' -o -name '*.xml' -o -name '*.cfg' -o -name '*.yaml' \
-  -o -name '*.csv' -o -name '*.npz' -o -path '*/resource/*' \) -not -path '*/__pycache__/*' -not -path '*/build/*' -not -path '*.egg-info/*' -print0 \
-  | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)
+package_hash() {
+  find "$1" -type f \( -name '*.py' -o -name '*.xml' -o -name '*.cfg' -o -name '*.yaml' \
+    -o -name '*.csv' -o -name '*.npz' -o -name '*.json' -o -path '*/resource/*' \) \
+    -not -path '*/__pycache__/*' -not -path '*/build/*' -not -path '*.egg-info/*' -print0 \
+    | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1
+}
+pkgs=()
+for p in ros2_ws/src/*/; do [ -f "$p/package.xml" ] && pkgs+=("${p%/}"); done
 
+# One setup at a time per venv (tests and scripts may start it concurrently).
+mkdir -p "$(dirname "$RLV_VENV")"
+exec 9>"$RLV_VENV.lock"
+flock 9
+
+stale=()
+for p in "${pkgs[@]}"; do
+  name=$(basename "$p")
+  h=$(package_hash "$p")
+  if [ ! -f "$stamp_dir/pkg-$name" ] || [ "$(cat "$stamp_dir/pkg-$name")" != "$h" ]; then
+    stale+=("$p")
+  fi
+done
 if [ -f "$stamp_dir/requirements" ] && [ "$(cat "$stamp_dir/requirements")" = "$req_hash" ] \
-   && [ -f "$stamp_dir/sources" ] && [ "$(cat "$stamp_dir/sources")" = "$src_hash" ]; then
+   && [ ${#stale[@]} -eq 0 ]; then
   [ "$quiet_if_fresh" = 1 ] || echo "setup: .venv is up to date ($RLV_VENV)"
   exit 0
 fi
@@ -33,15 +51,15 @@ if [ ! -f "$stamp_dir/requirements" ] || [ "$(cat "$stamp_dir/requirements")" !=
   echo "setup: installing pinned requirements (requirements.txt)"
   "$RLV_VENV/bin/pip" install -q --disable-pip-version-check -r requirements.txt 2>&1 | filter_pip_noise
   echo "$req_hash" > "$stamp_dir/requirements"
-  rm -f "$stamp_dir/sources"
 fi
-echo "setup: installing workspace packages from ros2_ws/src"
-pkgs=()
-for p in ros2_ws/src/*/; do [ -f "$p/package.xml" ] && pkgs+=("$p"); done
-# Non-editable installs: `pip install -e` would skip data_files (share/<pkg>, the ament index).
-"$RLV_VENV/bin/pip" install -q --disable-pip-version-check --no-deps --no-build-isolation \
-  --force-reinstall "${pkgs[@]}" 2>&1 | filter_pip_noise
+if [ ${#stale[@]} -gt 0 ]; then
+  echo "setup: installing workspace packages: ${stale[*]##*/}"
+  # Non-editable installs: `pip install -e` would skip data_files (share/<pkg>, the ament index).
+  "$RLV_VENV/bin/pip" install -q --disable-pip-version-check --no-deps --no-build-isolation \
+    --force-reinstall "${stale[@]}" 2>&1 | filter_pip_noise
+  rm -rf ros2_ws/src/*/build ros2_ws/src/*/*.egg-info
+fi
 AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }
-echo "$src_hash" > "$stamp_dir/sources"
+for p in "${stale[@]}"; do echo "$(package_hash "$p")" > "$stamp_dir/pkg-$(basename "$p")"; done
 echo "setup: done in $(( $(date +%s) - start )) s; venv size $(du -sh "$RLV_VENV" | cut -f1)"
