@@ -1,0 +1,60 @@
+"""Structure checks: the layout shows the architecture, and the cores stay ROS-agnostic."""
+import ast
+import os
+import pathlib
+import xml.etree.ElementTree as ElementTree
+
+import pytest
+
+SRC = pathlib.Path(__file__).resolve().parent.parent / 'ros2_ws' / 'src'
+PACKAGES = ['rlv_common', 'rlv_dynamics', 'rlv_guidance', 'rlv_observer', 'rlv_controller',
+            'rlv_bringup', 'rlv_recorder']
+FORBIDDEN_IN_CORE = ('rclpy', 'rosidl', 'rosbag2', 'builtin_interfaces', 'rosgraph_msgs')
+
+
+def _imported_modules(path):
+    tree = ast.parse(path.read_text(encoding='utf-8'), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            yield node.module
+
+
+@pytest.mark.parametrize('package', PACKAGES)
+def test_package_is_a_complete_ament_python_package(package):
+    root = SRC / package
+    manifest = ElementTree.parse(root / 'package.xml').getroot()
+    assert manifest.get('format') == '3'
+    assert manifest.findtext('name') == package
+    assert manifest.find('export/build_type').text == 'ament_python'
+    assert (root / 'resource' / package).is_file()
+    assert f'install_scripts=$base/lib/{package}' in (root / 'setup.cfg').read_text()
+    assert (root / package / '__init__.py').is_file()
+    assert (root / package / 'core' / '__init__.py').is_file()
+
+
+@pytest.mark.parametrize('package', PACKAGES)
+def test_core_never_imports_ros(package):
+    """Algorithm code runs without ROS: no rclpy and no message packages in any core/."""
+    offenders = []
+    for path in sorted((SRC / package / package / 'core').rglob('*.py')):
+        for module in _imported_modules(path):
+            top = module.split('.')[0]
+            if top in FORBIDDEN_IN_CORE or top.endswith('_msgs') or top.endswith('_srvs'):
+                offenders.append(f'{path.relative_to(SRC)} imports {module}')
+    assert not offenders, '\n'.join(offenders)
+
+
+def test_every_entry_script_pins_dds_to_loopback():
+    """Each shell entry point goes through env.sh, which sets LOCALHOST discovery."""
+    scripts = pathlib.Path(__file__).resolve().parent.parent / 'scripts'
+    env = (scripts / 'env.sh').read_text()
+    assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in env
+    for script in sorted(scripts.glob('*.sh')):
+        if script.name in ('env.sh', 'lock_requirements.sh'):
+            continue
+        text = script.read_text()
+        assert 'env.sh' in text or 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in text, script.name
+    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
