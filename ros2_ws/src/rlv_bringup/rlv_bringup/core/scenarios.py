@@ -1,0 +1,202 @@
+"""Scenarios of the reference closed loop (Sec. V of Mu et al. 2019) and their parameter files.
+
+Executive summary
+-----------------
+A run is fully described by a `RunSpec`: which observer class (SESO, eq. 5/15, or STESO,
+eq. 42), which control law (the proposed super-twisting laws 24/41 or the compared
+controller), the ROS 2 parameter file holding every gain and model choice, the simulated
+duration and the step. Three named scenarios are those of the paper:
+
+========== ========= ============ ====================================================
+scenario   observer  law          paper
+========== ========= ============ ====================================================
+proposed   seso      proposed     "proposed controller" (Table 4, left column)
+steso      steso     proposed     the proposed law fed by the compared observer
+compared   steso     compared     "compared controller" = law of [1] + STESO (Table 4)
+========== ========= ============ ====================================================
+
+Two gain sets ship with the package (``config/paper.yaml``: Table 3 as printed, with
+gamma = 1.5; ``config/theory.yaml``: the same but 0 < gamma < 1 as eqs. (21), (39) require).
+``--observer`` / ``--controller`` override the scenario's choice; the law is written into the
+``outer_controller`` and ``inner_controller`` blocks, exactly as a node graph would be
+configured, so the nodes and the reference loop see the same parameters.
+
+The choices behind every value of the files are documented in ``docs/scenarios.md``.
+"""
+import copy
+import dataclasses
+import math
+import os
+import sys
+
+from rlv_common.core import params as params_mod
+
+PACKAGE = 'rlv_bringup'
+OBSERVERS = ('seso', 'steso')
+LAWS = ('proposed', 'compared')
+DEFAULT_SCENARIO = 'proposed'
+DEFAULT_GAINS = 'paper'
+DEFAULT_DURATION_S = 500.0
+NODE_NAMES = ('rlv_plant', 'rlv_guidance', 'outer_observer', 'inner_observer',
+              'outer_controller', 'inner_controller')
+
+
+class ScenarioError(ValueError):
+    """An unknown scenario, gain set, observer or law, or inconsistent parameters."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ScenarioDefinition:
+    """A named combination of observer class and control law."""
+
+    name: str
+    observer: str
+    law: str
+    description: str
+
+
+SCENARIOS = {
+    'proposed': ScenarioDefinition(
+        'proposed', 'seso', 'proposed',
+        'finite-time super-twisting laws (24), (41) with the SESO (5), (15)'),
+    'steso': ScenarioDefinition(
+        'steso', 'steso', 'proposed',
+        'finite-time super-twisting laws (24), (41) with the STESO (42)'),
+    'compared': ScenarioDefinition(
+        'compared', 'steso', 'compared',
+        'compared controller (law of [1]) with the STESO (42)'),
+}
+GAIN_SETS = {'paper': 'paper.yaml', 'theory': 'theory.yaml'}
+
+
+def config_dir():
+    """Directory of the installed parameter files (``share/rlv_bringup/config``)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        share = get_package_share_directory(PACKAGE)
+    except Exception:  # noqa: BLE001 - no ament index: fall back to the venv's share/
+        share = os.path.join(sys.prefix, 'share', PACKAGE)
+    return os.path.join(share, 'config')
+
+
+def gain_file(gains):
+    """Path of the parameter file of a named gain set (``paper`` or ``theory``)."""
+    if gains not in GAIN_SETS:
+        raise ScenarioError(f'unknown gain set {gains!r}; choose one of {sorted(GAIN_SETS)}')
+    return os.path.join(config_dir(), GAIN_SETS[gains])
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """Everything that defines a run of the reference closed loop."""
+
+    scenario: str
+    observer: str
+    law: str
+    gains: str
+    params_path: str
+    params: dict
+    duration_s: float
+    dt: float
+
+    @property
+    def steps(self):
+        """Number of flight-software steps (t_k = k dt, k = 0 .. steps - 1)."""
+        return int(round(self.duration_s / self.dt))
+
+    @property
+    def torque_limit_Nm(self):
+        """Actuator limit shared by the plant and the inner controller [N m]."""
+        return float(self.params['inner_controller']['torque_limit'])
+
+    def as_dict(self):
+        """The ``scenario`` block of the summary JSON."""
+        return {
+            'name': self.scenario,
+            'observer': self.observer,
+            'law': self.law,
+            'gains': self.gains,
+            'params_file': self.params_path,
+            'duration_s': self.duration_s,
+            'dt': self.dt,
+            'torque_limit_Nm': self.torque_limit_Nm,
+            'gamma_outer': _maybe_float(self.params['outer_controller'].get('gamma')),
+            'gamma_inner': _maybe_float(self.params['inner_controller'].get('gamma')),
+        }
+
+
+def _maybe_float(value):
+    return float(value) if isinstance(value, (int, float)) else None
+
+
+def _check_choice(kind, value, allowed):
+    if value not in allowed:
+        raise ScenarioError(f'unknown {kind} {value!r}; choose one of {list(allowed)}')
+
+
+def _check_torque_limits(params, path):
+    """The plant's actuator limit and the inner controller's saturation must agree."""
+    ctrl = params['inner_controller'].get('torque_limit')
+    plant = params['rlv_plant'].get('torque_limit')
+    if ctrl is None:
+        raise ScenarioError(f'{path}: inner_controller.torque_limit is missing')
+    if plant is not None and plant != ctrl:
+        raise ScenarioError(
+            f'{path}: rlv_plant.torque_limit = {plant!r} differs from '
+            f'inner_controller.torque_limit = {ctrl!r}; one actuator, one limit')
+
+
+def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=None,
+            params_path=None, duration_s=None):
+    """Build the `RunSpec` of a run from the CLI choices.
+
+    Parameters
+    ----------
+    scenario : str
+        ``proposed``, ``steso`` or ``compared`` (see `SCENARIOS`).
+    gains : str, optional
+        ``paper`` or ``theory``: the installed parameter file to use (default ``paper``).
+        With ``params_path`` it is only a label (default ``custom``).
+    observer, controller : str, optional
+        Override the scenario's observer (``seso``/``steso``) or law
+        (``proposed``/``compared``).
+    params_path : str, optional
+        A ROS 2 parameter file to use instead of the named gain set.
+    duration_s : float, optional
+        Simulated duration [s] (default 500 s, the paper's re-entry).
+
+    Raises
+    ------
+    ScenarioError
+        Unknown names, a missing node block, disagreeing torque limits or a bad duration.
+    rlv_common.core.params.ParamFileError
+        A missing or malformed parameter file.
+    """
+    if scenario not in SCENARIOS:
+        raise ScenarioError(f'unknown scenario {scenario!r}; choose one of {list(SCENARIOS)}')
+    definition = SCENARIOS[scenario]
+    observer = definition.observer if observer is None else observer
+    law = definition.law if controller is None else controller
+    _check_choice('observer', observer, OBSERVERS)
+    _check_choice('controller law', law, LAWS)
+    if params_path is None:
+        gains = DEFAULT_GAINS if gains is None else gains
+        params_path = gain_file(gains)
+    else:
+        if gains is not None and gains not in GAIN_SETS:
+            raise ScenarioError(f'unknown gain set {gains!r}; choose one of {sorted(GAIN_SETS)}')
+        gains = 'custom' if gains is None else gains
+    params = copy.deepcopy(params_mod.load_param_file(params_path))
+    missing = [name for name in NODE_NAMES if name not in params]
+    if missing:
+        raise ScenarioError(f'{params_path}: no parameter block for node(s) {missing}')
+    for block in ('outer_controller', 'inner_controller'):
+        params[block]['law'] = law
+    _check_torque_limits(params, params_path)
+    dt = params_mod.require_number(params[params_mod.WILDCARD], 'dt', strictly_positive=True,
+                                   where='/**')
+    duration_s = DEFAULT_DURATION_S if duration_s is None else float(duration_s)
+    if not math.isfinite(duration_s) or duration_s < dt:
+        raise ScenarioError(f'duration {duration_s!r} s must be finite and >= dt = {dt} s')
+    return RunSpec(scenario, observer, law, gains, os.path.abspath(params_path), params,
+                   duration_s, dt)
