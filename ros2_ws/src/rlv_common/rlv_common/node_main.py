@@ -1,0 +1,154 @@
+"""The Jazzy ``main()`` idiom shared by every node executable, plus the node base class.
+
+``rclpy.init``; build the node; spin; ``except (KeyboardInterrupt, ExternalShutdownException)``;
+``finally: destroy_node(); rclpy.try_shutdown()``. Spinning uses
+``rclpy.experimental.EventsExecutor`` looped with ``spin_once(timeout_sec=...)`` (it never runs
+callbacks when spun without a timeout, design notes sec. 7).
+
+A node ends its own run by calling `GraphNode.finish` (normal end, exit code 0) or
+`GraphNode.fail` (fault: the message names the topic or parameter, exit code non-zero).
+Invalid parameters raise `ParameterValueError` from the constructor: exit code 2.
+"""
+import math
+import sys
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rcl_interfaces.msg import ParameterDescriptor
+
+EXIT_OK = 0
+EXIT_FAULT = 1
+EXIT_BAD_PARAMETER = 2
+EXIT_STALLED = 3
+EXIT_NON_FINITE = 4
+
+SPIN_TIMEOUT = 0.05  # s: bounds the reaction time to finish()/fail() and to shutdown
+
+
+class ParameterValueError(ValueError):
+    """An invalid parameter value at start-up; the message names the parameter."""
+
+
+def make_executor(kind='events', context=None):
+    """``'events'``: rclpy.experimental.EventsExecutor; ``'single'``: SingleThreadedExecutor."""
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    if kind == 'single':
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f'executor must be "events" or "single", got {kind!r}')
+
+
+class GraphNode(Node):
+    """Node base: parameter helpers, a wall-clock timer factory, and finish/fail."""
+
+    def __init__(self, node_name, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.done = False
+        self.exit_code = EXIT_OK
+        self.fault_message = ''
+        self._wall_clock = Clock(clock_type=ClockType.STEADY_TIME)
+
+    # -- parameters -------------------------------------------------------------------------
+    def declare(self, name, default, description, read_only=True):
+        """Declare a parameter with a description and return its value."""
+        descriptor = ParameterDescriptor(description=description, read_only=read_only)
+        return self.declare_parameter(name, default, descriptor).value
+
+    def declare_typed(self, name, parameter_type, description):
+        """Declare a parameter without default (value must come from the YAML file)."""
+        descriptor = ParameterDescriptor(description=description, read_only=True,
+                                         dynamic_typing=True)
+        self.declare_parameter(name, parameter_type, descriptor)
+        return self.get_parameter(name).value
+
+    def declare_number(self, name, default, description, *, positive=False):
+        """Declare a float parameter; reject non-finite (and non-positive) values by name."""
+        value = self.declare(name, float(default), description)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value) or (positive and value <= 0.0):
+            condition = 'a finite number > 0' if positive else 'a finite number'
+            raise ParameterValueError(
+                f'{self.get_name()}: parameter {name} must be {condition}, got {value!r}')
+        return float(value)
+
+    def declare_choice(self, name, default, choices, description):
+        """Declare a string parameter restricted to ``choices``."""
+        value = self.declare(name, default, f'{description} (one of {", ".join(choices)})')
+        if value not in choices:
+            raise ParameterValueError(
+                f'{self.get_name()}: parameter {name} must be one of {list(choices)}, '
+                f'got {value!r}')
+        return value
+
+    def parameter_overrides_under(self, prefix):
+        """``{name: value}`` of every parameter given for this node that starts with prefix."""
+        overrides = self._parameter_overrides  # the values of --params-file and -p
+        return {name: param.value for name, param in overrides.items()
+                if name.startswith(prefix)}
+
+    # -- time and life cycle ----------------------------------------------------------------
+    def create_wall_timer(self, period, callback):
+        """A timer on the steady clock (it runs even when simulated time stands still)."""
+        return self.create_timer(period, callback, clock=self._wall_clock)
+
+    def finish(self, message=''):
+        """End the run normally (exit code 0)."""
+        if message:
+            self.get_logger().info(message)
+        self.done = True
+
+    def fail(self, message, exit_code=EXIT_FAULT):
+        """End the run with an error message naming the cause (non-zero exit code)."""
+        if not self.done:
+            self.fault_message = message
+            self.exit_code = exit_code
+            self.get_logger().error(message)
+            print(f'{self.get_name()}: ERROR: {message}', file=sys.stderr, flush=True)
+        self.done = True
+
+
+def spin_nodes(nodes, executor_kind='events', spin_timeout=SPIN_TIMEOUT):
+    """Spin until every node is done or rclpy shuts down; returns the worst exit code."""
+    executor = make_executor(executor_kind)
+    for node in nodes:
+        executor.add_node(node)
+    try:
+        while rclpy.ok() and not all(node.done for node in nodes):
+            executor.spin_once(timeout_sec=spin_timeout)
+            if any(node.exit_code for node in nodes):
+                break
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+    return max((node.exit_code for node in nodes), default=EXIT_OK)
+
+
+def main(node_class, args=None, executor_kind='events'):
+    """Run one node class as an executable; ``sys.exit`` with the node's exit code."""
+    rclpy.init(args=sys.argv if args is None else args)
+    node = None
+    code = EXIT_OK
+    try:
+        node = node_class()
+        code = spin_nodes([node], executor_kind)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = node.exit_code if node is not None else EXIT_OK
+    except (ParameterValueError, ParameterException) as err:
+        # ParameterException: rclpy's own checks (e.g. a string given for a float parameter).
+        name = node_class.__name__ if node is None else node.get_name()
+        print(f'ERROR: {name}: invalid parameter: {err}', file=sys.stderr, flush=True)
+        code = EXIT_BAD_PARAMETER
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(code)
+
+
+def parameter_type_of(value):
+    """ROS parameter type for a Python default value (used to declare core parameters)."""
+    return Parameter.Type.from_parameter_value(value)
