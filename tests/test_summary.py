@@ -126,13 +126,24 @@ def test_angle_wrap_of_the_roll_error():
 def test_torque_saturation_and_demand():
     summary = summary_mod.summarize(_synthetic(), _scenario(), wall_time_s=1.0)
     torque = summary['torque']
-    assert torque['limit_Nm'] == LIMIT
+    assert torque['limit_Nm'] == {'x': LIMIT, 'y': LIMIT, 'z': LIMIT}
+    assert torque['applied_over_limit'] == pytest.approx({'x': 1.0, 'y': 0.5, 'z': 0.0})
     assert torque['saturated_time_s'] == pytest.approx(0.5, abs=1e-9)
     assert torque['saturated_time_per_axis_s'] == pytest.approx(
         {'x': 0.5, 'y': 0.0, 'z': 0.0}, abs=1e-9)
     assert torque['last_saturated_t_s'] == pytest.approx(0.49, abs=1e-9)
     assert torque['max_abs_demand_Nm']['x'] == pytest.approx(10 * LIMIT)
-    assert torque['demand_over_limit'] == pytest.approx(10.0)
+    assert torque['demand_over_limit']['x'] == pytest.approx(10.0)
+
+
+def test_per_axis_torque_limit():
+    scenario = dict(_scenario(), torque_limit_Nm=[LIMIT, 2 * LIMIT, LIMIT])
+    torque = summary_mod.summarize(_synthetic(), scenario, wall_time_s=1.0)['torque']
+    assert torque['limit_Nm'] == {'x': LIMIT, 'y': 2 * LIMIT, 'z': LIMIT}
+    assert torque['applied_over_limit']['y'] == pytest.approx(0.25)
+    with pytest.raises(ValueError, match='torque limit'):
+        summary_mod.summarize(_synthetic(steps=5), dict(scenario, torque_limit_Nm=[1, 0, 1]),
+                              1.0)
 
 
 def test_observer_errors():

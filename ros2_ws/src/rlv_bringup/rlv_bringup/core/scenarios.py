@@ -106,8 +106,9 @@ class RunSpec:
 
     @property
     def torque_limit_Nm(self):
-        """Actuator limit shared by the plant and the inner controller [N m]."""
-        return float(self.params['inner_controller']['torque_limit'])
+        """Per-axis actuator limit shared by the plant and the inner controller [N m]."""
+        limit = self.params['inner_controller']['torque_limit']
+        return [float(v) for v in limit] if isinstance(limit, (list, tuple)) else float(limit)
 
     def as_dict(self):
         """The ``scenario`` block of the summary JSON."""

@@ -42,6 +42,19 @@ def _float_or_none(value):
     return value if math.isfinite(value) else None
 
 
+def json_safe(value):
+    """Copy of a nested dict/list with non-finite floats replaced by None (strict JSON)."""
+    if isinstance(value, dict):
+        return {str(key): json_safe(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(item) for item in value]
+    if isinstance(value, (float, np.floating)):
+        return _float_or_none(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
 def _per_axis(values, names):
     return {name: _float_or_none(value) for name, value in zip(names, values)}
 
@@ -155,23 +168,37 @@ def _observer_error(series, hat_columns, true_columns, after_mask):
     return block
 
 
+def _limit_vector(torque_limit):
+    """Per-axis limit as an array of 3 (a scalar applies to every axis); None if unknown."""
+    if torque_limit is None:
+        return None
+    limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (3,)).copy()
+    if np.any(np.isnan(limit)) or np.any(limit <= 0.0):
+        raise ValueError(f'torque limit must be > 0 per axis, got {torque_limit!r}')
+    return limit
+
+
 def _torque_block(series, t, torque_limit, dt):
     torque = series.columns_array(tsc.TORQUE_COLUMNS)
+    limit = _limit_vector(torque_limit)
     block = {
-        'limit_Nm': _float_or_none(torque_limit) if torque_limit is not None else None,
+        'limit_Nm': _per_axis(limit, AXES_XYZ) if limit is not None else None,
         'max_abs_demand_Nm': None,
         'demand_over_limit': None,
+        'applied_over_limit': None,
         'saturated_time_s': None,
         'saturated_time_per_axis_s': None,
         'last_saturated_t_s': None,
     }
+    if limit is not None:
+        block['applied_over_limit'] = _per_axis(_nanmax_abs(torque) / limit, AXES_XYZ)
     if series.has_data(tsc.TORQUE_DEMAND_COLUMNS[0]):
         demand_peak = _nanmax_abs(series.columns_array(tsc.TORQUE_DEMAND_COLUMNS))
         block['max_abs_demand_Nm'] = _per_axis(demand_peak, AXES_XYZ)
-        if torque_limit:
-            block['demand_over_limit'] = _float_or_none(np.nanmax(demand_peak) / torque_limit)
-    if torque_limit:
-        saturated = np.abs(torque) >= (1.0 - SATURATION_RTOL) * torque_limit
+        if limit is not None:
+            block['demand_over_limit'] = _per_axis(demand_peak / limit, AXES_XYZ)
+    if limit is not None and np.all(np.isfinite(limit)):
+        saturated = np.abs(torque) >= (1.0 - SATURATION_RTOL) * limit
         any_saturated = saturated.any(axis=1)
         block['saturated_time_s'] = float(any_saturated.sum() * dt)
         block['saturated_time_per_axis_s'] = _per_axis(saturated.sum(axis=0) * dt, AXES_XYZ)
@@ -218,7 +245,7 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
     scenario : dict
         What was run: observer, law, gain file, duration, dt, ... Copied into the summary.
         ``scenario['dt']`` [s] is used for saturated time; ``scenario['torque_limit_Nm']``
-        (optional) for the saturation figures.
+        (optional; a number or one per axis) for the saturation figures.
     wall_time_s : float
         Wall-clock time of the run [s] (for the real-time factor).
     status : str
@@ -259,7 +286,7 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
         'schema_version': SCHEMA_VERSION,
         'status': status,
         'message': message,
-        'scenario': dict(scenario),
+        'scenario': json_safe(scenario),
         'duration_s': duration,
         'steps': steps,
         'wall_time_s': wall,

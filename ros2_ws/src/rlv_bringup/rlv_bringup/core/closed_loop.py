@@ -1,0 +1,282 @@
+"""In-process reference closed loop: plant, guidance, observers and controllers in one process.
+
+Executive summary
+-----------------
+The reference against which the ROS 2 node graph is checked (to 1e-9 at every step). One
+step k -> k+1 follows ``docs/architecture.md`` ("One step of the flight software") exactly,
+calling the same adapter functions the nodes call, on the same float64 values the topics
+carry, and nothing else influences the flight software:
+
+.. code-block:: text
+
+    out_k          = plant.outputs()
+    Omega_d, dOd   = guidance.command
+    Df_hat, Dd_hat = outer_observer.disturbance_estimate, inner_observer.disturbance_estimate
+    omega_c, domc  = outer_control_step(outer_ctrl, out_k.attitude, out_k.euler_angles,
+                                        Omega_d, dOd, Df_hat, dt)              # eq. (24)
+    M              = inner_control_step(inner_ctrl, out_k.angular_velocity, omega_c,
+                                        domc, Dd_hat, dt)                      # eq. (41)
+    truth_k        = plant.truth_lumped_terms(M)      # Delta f, Delta d of eq. (3)
+    outer_observer_update(...), inner_observer_update(...)                     # (5)/(15)/(42)
+    guidance.update(mach, position_L, orientation_q_LB, velocity_B, dt)
+    plant.step(M, dt)                                                          # RK4, M held
+
+The flight software is discrete-time at 1/dt = 100 Hz (forward Euler); the plant integrates
+the continuous truth model with RK4 over each step with the torque held (zero-order hold).
+
+A run stops early, with status ``diverged``, when a state or the torque is not finite or
+when an attitude tracking error exceeds `DIVERGENCE_BOUND_DEG` (30 deg); everything
+computed up to that step stays in the `TimeSeries`.
+"""
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from rlv_bringup.core import timeseries as tsc
+
+DIVERGENCE_BOUND_DEG = 30.0
+PARTS = ('plant', 'guidance', 'observers', 'controllers', 'recording')
+
+
+class DivergenceError(RuntimeError):
+    """The closed loop left its valid domain (NaN, or attitude error beyond the bound)."""
+
+
+class ComponentError(RuntimeError):
+    """A component could not be built from the parameters (missing file, bad coefficient)."""
+
+
+@dataclasses.dataclass
+class RunResult:
+    """Outcome of `ClosedLoop.run`."""
+
+    timeseries: tsc.TimeSeries
+    status: str
+    message: str
+    wall_time_s: float
+    steps: int
+    part_times_s: dict
+
+    @property
+    def ok(self):
+        """True when the run reached its duration without diverging."""
+        return self.status == 'ok'
+
+
+def _wrap(angle):
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def make_observer(kind, params):
+    """A 3-dimensional SESO (eqs. 5/15) or STESO (eq. 42) from an observer node block."""
+    from rlv_observer.core import seso, steso
+    if kind == 'seso':
+        return seso.SESO(seso.SESOGains.from_params(params))
+    if kind == 'steso':
+        return steso.STESO(steso.STESOGains.from_params(params))
+    raise ValueError(f'unknown observer {kind!r}; expected "seso" or "steso"')
+
+
+class _Components:
+    """The six parts of the loop, built from the per-node parameter blocks of a `RunSpec`."""
+
+    def __init__(self, spec):
+        # Imported here so that this module (and the summary/plots) import without them.
+        from rlv_controller.core import loops as ctrl_loops
+        from rlv_controller.core import super_twisting as st
+        from rlv_dynamics.core import plant as plant_mod
+        from rlv_guidance.core import guidance as guidance_mod
+        from rlv_observer.core import loops as obs_loops
+
+        params = spec.params
+        self.ctrl_loops = ctrl_loops
+        self.obs_loops = obs_loops
+        self.plant = plant_mod.RLVPlant(plant_mod.PlantConfig.from_params(params['rlv_plant']))
+        self.guidance = guidance_mod.Guidance(
+            guidance_mod.GuidanceConfig.from_params(params['rlv_guidance']))
+        self.outer_obs = make_observer(spec.observer, params['outer_observer'])
+        self.inner_obs = make_observer(spec.observer, params['inner_observer'])
+        self.outer_ctrl = st.OuterLoopController(
+            st.OuterControllerGains.from_params(params['outer_controller']))
+        self.inner_ctrl = st.InnerLoopController(
+            st.InnerControllerGains.from_params(params['inner_controller']))
+        self.inertia = _inertia(params['inner_observer'])
+
+
+def _inertia(block):
+    if 'inertia' not in block:
+        raise ComponentError('missing parameter inner_observer.inertia (J0 diagonal)')
+    inertia = np.asarray(block['inertia'], dtype=float)
+    if inertia.shape != (3,) or not np.all(inertia > 0.0):
+        raise ComponentError(f'inner_observer.inertia must be 3 values > 0, got {inertia!r}')
+    return inertia
+
+
+class ClosedLoop:
+    """The reference loop of one `RunSpec` (see `rlv_bringup.core.scenarios.resolve`).
+
+    Parameters
+    ----------
+    spec : RunSpec
+        Scenario, observer, law, parameters, duration and step.
+    components : object, optional
+        Pre-built parts (for tests); by default built from ``spec.params``.
+    """
+
+    def __init__(self, spec, components=None):
+        self.spec = spec
+        self.dt = float(spec.dt)
+        self.parts = components if components is not None else _Components(spec)
+        self.k = 0
+        self.part_times = {name: 0.0 for name in PARTS}
+        out = self.parts.plant.outputs()
+        self.parts.guidance.reset(out.mach, out.position_L, out.orientation_q_LB,
+                                  out.velocity_B)
+        self._bound = math.radians(DIVERGENCE_BOUND_DEG)
+
+    def step(self):
+        """Advance the loop from step k to k+1; returns the row of step k (column order)."""
+        p = self.parts
+        dt = self.dt
+        out = p.plant.outputs()
+        omega_d, d_omega_d = p.guidance.command
+        df_hat = p.outer_obs.disturbance_estimate
+        dd_hat = p.inner_obs.disturbance_estimate
+        omega_c, d_omega_c = p.ctrl_loops.outer_control_step(
+            p.outer_ctrl, out.attitude, out.euler_angles, omega_d, d_omega_d, df_hat, dt)
+        torque = p.ctrl_loops.inner_control_step(
+            p.inner_ctrl, out.angular_velocity, omega_c, d_omega_c, dd_hat, dt)
+        df_true, dd_true = p.plant.truth_lumped_terms(torque)
+        p.obs_loops.outer_observer_update(p.outer_obs, out.attitude, out.angular_velocity,
+                                          out.euler_angles, omega_d, d_omega_d, dt)
+        p.obs_loops.inner_observer_update(p.inner_obs, out.angular_velocity, omega_c,
+                                          d_omega_c, torque, p.inertia, dt)
+        p.guidance.update(out.mach, out.position_L, out.orientation_q_LB, out.velocity_B, dt)
+        row = self._row(out, omega_d, d_omega_d, omega_c, d_omega_c, torque, df_hat, df_true,
+                        dd_hat, dd_true)
+        p.plant.step(torque, dt)
+        self.k += 1
+        return row
+
+    def step_profiled(self):
+        """`step` with each part timed by ``time.perf_counter`` (for the benchmark)."""
+        p = self.parts
+        dt = self.dt
+        clock = time.perf_counter
+        times = self.part_times
+        t0 = clock()
+        out = p.plant.outputs()
+        t1 = clock()
+        omega_d, d_omega_d = p.guidance.command
+        t2 = clock()
+        df_hat = p.outer_obs.disturbance_estimate
+        dd_hat = p.inner_obs.disturbance_estimate
+        t3 = clock()
+        omega_c, d_omega_c = p.ctrl_loops.outer_control_step(
+            p.outer_ctrl, out.attitude, out.euler_angles, omega_d, d_omega_d, df_hat, dt)
+        torque = p.ctrl_loops.inner_control_step(
+            p.inner_ctrl, out.angular_velocity, omega_c, d_omega_c, dd_hat, dt)
+        t4 = clock()
+        df_true, dd_true = p.plant.truth_lumped_terms(torque)
+        t5 = clock()
+        p.obs_loops.outer_observer_update(p.outer_obs, out.attitude, out.angular_velocity,
+                                          out.euler_angles, omega_d, d_omega_d, dt)
+        p.obs_loops.inner_observer_update(p.inner_obs, out.angular_velocity, omega_c,
+                                          d_omega_c, torque, p.inertia, dt)
+        t6 = clock()
+        p.guidance.update(out.mach, out.position_L, out.orientation_q_LB, out.velocity_B, dt)
+        t7 = clock()
+        row = self._row(out, omega_d, d_omega_d, omega_c, d_omega_c, torque, df_hat, df_true,
+                        dd_hat, dd_true)
+        t8 = clock()
+        p.plant.step(torque, dt)
+        t9 = clock()
+        times['plant'] += (t1 - t0) + (t5 - t4) + (t9 - t8)
+        times['guidance'] += (t2 - t1) + (t7 - t6)
+        times['observers'] += (t3 - t2) + (t6 - t5)
+        times['controllers'] += t4 - t3
+        times['recording'] += t8 - t7
+        self.k += 1
+        return row
+
+    def _row(self, out, omega_d, d_omega_d, omega_c, d_omega_c, torque, df_hat, df_true,
+             dd_hat, dd_true):
+        # Diagnostic only: the demand never feeds back into the flight software.
+        demand = getattr(self.parts.inner_ctrl, 'last_unsaturated_torque', _NAN3)
+        return np.concatenate((
+            (self.k * self.dt,), out.attitude, out.angular_velocity, omega_d, d_omega_d,
+            omega_c, d_omega_c, torque, demand, df_hat, df_true, dd_hat, dd_true,
+            out.euler_angles, out.flight_condition, out.flight_path, out.position_L,
+            out.velocity_B))
+
+    def check(self, row):
+        """Raise `DivergenceError` naming the cause if the row of step k is out of bounds."""
+        if not np.all(np.isfinite(row[:_FINITE_CHECK_END])):
+            bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:_FINITE_CHECK_END])
+                   if not math.isfinite(value)]
+            raise DivergenceError(f'non-finite {", ".join(bad)} at t = {row[0]:.2f} s')
+        for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
+            error = _wrap(row[1 + j] - row[7 + j])
+            if abs(error) > self._bound:
+                raise DivergenceError(
+                    f'{name} tracking error {math.degrees(error):.2f} deg exceeds '
+                    f'{DIVERGENCE_BOUND_DEG:g} deg at t = {row[0]:.2f} s')
+
+    def run(self, steps=None, profile=False, progress=None, record=True):
+        """Run ``steps`` steps (default: the spec's duration) and return a `RunResult`.
+
+        Parameters
+        ----------
+        steps : int, optional
+            Number of steps; default ``spec.steps``.
+        profile : bool
+            Time each part (`part_times_s` of the result).
+        progress : callable, optional
+            ``progress(fraction, t_sim, wall_s)`` called at every 10 % of the steps.
+        record : bool
+            Keep the rows in the time series (the benchmark also times a run without).
+        """
+        steps = self.spec.steps if steps is None else int(steps)
+        series = tsc.TimeSeries(capacity=steps if record else 1)
+        stepper = self.step_profiled if profile else self.step
+        marks = {int(round(steps * i / 10)) for i in range(1, 11)}
+        status, message = 'ok', ''
+        start = time.perf_counter()
+        for count in range(1, steps + 1):
+            try:
+                row = stepper()
+            except Exception as err:  # noqa: BLE001 - reported with its cause, run stops
+                status, message = self._classify_failure(err)
+                break
+            if record:
+                series.append_array(row)
+            try:
+                self.check(row)
+            except DivergenceError as err:
+                status, message = 'diverged', str(err)
+                break
+            if progress is not None and count in marks:
+                progress(count / steps, count * self.dt, time.perf_counter() - start)
+        wall = time.perf_counter() - start
+        return RunResult(series, status, message, wall, self.k, dict(self.part_times))
+
+    def _classify_failure(self, err):
+        """A component raised: 'diverged' if the plant state is no longer finite, else 'error'."""
+        t = self.k * self.dt
+        try:
+            out = self.parts.plant.outputs()
+            state = np.concatenate((out.attitude, out.angular_velocity))
+            finite = bool(np.all(np.isfinite(state)))
+        except Exception:  # noqa: BLE001 - the plant itself is broken
+            finite = False
+        cause = f'{type(err).__name__}: {err}'
+        if not finite:
+            return 'diverged', f'non-finite plant state at t = {t:.2f} s ({cause})'
+        return 'error', f'step at t = {t:.2f} s failed: {cause}'
+
+
+_NAN3 = np.full(3, np.nan)
+# Columns that must stay finite (time .. torque); the demand and the rest may be NaN.
+_FINITE_CHECK_END = 1 + 3 * 7

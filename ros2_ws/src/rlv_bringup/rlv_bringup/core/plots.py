@@ -1,0 +1,239 @@
+"""PNG figures of a run, equivalent to Figs. 4-9 of Mu et al. (2019), plus the observers.
+
+Executive summary
+-----------------
+Every function takes `TimeSeries` objects (SI, radians) and writes PNG files with matplotlib's
+Agg backend (no display needed); radians become degrees here, at the plot boundary only.
+
+=================== ===================================================================
+file                content (paper figure)
+=================== ===================================================================
+trajectory.png      altitude vs launch-frame horizontal distance, altitude, Mach, q (Fig. 4)
+attitude.png        alpha, beta, gamma against the guidance command (Fig. 5)
+tracking_error.png  Omega - Omega_d per axis (Fig. 6)
+rates.png           body rates wx, wy, wz and the rate command omega_c (Fig. 7)
+torque.png          control torque M (saturated), its demand and the limit (Fig. 8)
+velocity.png        speed, flight-path angle, body-frame velocity components (Fig. 9)
+observer_outer.png  Delta f estimate against the truth of eq. (3)
+observer_inner.png  Delta d estimate against the truth of eq. (3)
+=================== ===================================================================
+
+`plot_comparison` overlays several runs (e.g. proposed against compared, Figs. 5-6).
+"""
+import math
+import os
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
+
+from rlv_bringup.core import summary as summary_mod  # noqa: E402
+from rlv_bringup.core import timeseries as tsc  # noqa: E402
+
+DEG = math.degrees(1.0)
+DPI = 110
+ATTITUDE_LABELS = (r'$\alpha$', r'$\beta$', r'$\gamma$')
+RATE_LABELS = (r'$\omega_x$ (roll)', r'$\omega_y$ (yaw)', r'$\omega_z$ (pitch)')
+AXIS_LABELS = ('x', 'y', 'z')
+
+
+def _save(fig, outdir, name):
+    path = os.path.join(outdir, name)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def _three_axes(title, height=7.0):
+    fig, axes = plt.subplots(3, 1, figsize=(8.0, height), sharex=True)
+    fig.suptitle(title)
+    axes[-1].set_xlabel('t [s]')
+    return fig, axes
+
+
+def _has(series, names):
+    return all(series.has_data(name) for name in names)
+
+
+def plot_trajectory(series, outdir, title):
+    """Fig. 4: the re-entry trajectory."""
+    fig, axes = plt.subplots(2, 2, figsize=(10.0, 7.0))
+    fig.suptitle(title)
+    t = series['t']
+    if _has(series, ('pos_x', 'pos_z', 'altitude')):
+        distance = (series['pos_x'] ** 2 + series['pos_z'] ** 2) ** 0.5
+        axes[0, 0].plot(distance / 1e3, series['altitude'] / 1e3)
+        axes[0, 0].set_xlabel('horizontal distance in L [km]')
+        axes[0, 0].set_ylabel('altitude [km]')
+    panels = (('altitude', 1e-3, 'altitude [km]'), ('mach', 1.0, 'Mach'),
+              ('qbar', 1e-3, 'dynamic pressure [kPa]'))
+    for ax, (name, scale, label) in zip((axes[0, 1], axes[1, 0], axes[1, 1]), panels):
+        if series.has_data(name):
+            ax.plot(t, series[name] * scale)
+        ax.set_xlabel('t [s]')
+        ax.set_ylabel(label)
+    for ax in axes.flat:
+        ax.grid(True, alpha=0.3)
+    return _save(fig, outdir, 'trajectory.png')
+
+
+def plot_attitude(series, outdir, title):
+    """Fig. 5: attitude against the guidance command."""
+    fig, axes = _three_axes(title)
+    t = series['t']
+    for ax, name, command, label in zip(axes, tsc.ATTITUDE_COLUMNS, tsc.COMMAND_COLUMNS,
+                                        ATTITUDE_LABELS):
+        ax.plot(t, series[command] * DEG, 'k--', lw=1.0, label='command')
+        ax.plot(t, series[name] * DEG, lw=1.0, label='actual')
+        ax.set_ylabel(label + ' [deg]')
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc='best')
+    return _save(fig, outdir, 'attitude.png')
+
+
+def _tracking_error_deg(series):
+    errors = summary_mod.wrap_angle(series.columns_array(tsc.ATTITUDE_COLUMNS)
+                                    - series.columns_array(tsc.COMMAND_COLUMNS))
+    return errors * DEG
+
+
+def plot_tracking_error(series, outdir, title):
+    """Fig. 6: attitude tracking errors."""
+    fig, axes = _three_axes(title)
+    t = series['t']
+    errors = _tracking_error_deg(series)
+    for j, (ax, label) in enumerate(zip(axes, ATTITUDE_LABELS)):
+        ax.plot(t, errors[:, j], lw=1.0)
+        ax.set_ylabel(label + r' $-$ command [deg]')
+        ax.grid(True, alpha=0.3)
+    return _save(fig, outdir, 'tracking_error.png')
+
+
+def plot_rates(series, outdir, title):
+    """Fig. 7: body rates and the outer loop's rate command."""
+    fig, axes = _three_axes(title)
+    t = series['t']
+    for ax, name, command, label in zip(axes, tsc.RATE_COLUMNS, tsc.RATE_COMMAND_COLUMNS,
+                                        RATE_LABELS):
+        ax.plot(t, series[command] * DEG, 'k--', lw=0.8, label=r'command $\omega_c$')
+        ax.plot(t, series[name] * DEG, lw=1.0, label='actual')
+        ax.set_ylabel(label + ' [deg/s]')
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc='best')
+    return _save(fig, outdir, 'rates.png')
+
+
+def plot_torque(series, outdir, title, torque_limit=None):
+    """Fig. 8: control torque (saturated), the unsaturated demand and the actuator limit."""
+    fig, axes = _three_axes(title)
+    t = series['t']
+    for ax, name, demand, axis in zip(axes, tsc.TORQUE_COLUMNS, tsc.TORQUE_DEMAND_COLUMNS,
+                                      AXIS_LABELS):
+        if series.has_data(demand):
+            ax.plot(t, series[demand], color='0.7', lw=0.8, label='demand')
+        ax.plot(t, series[name], lw=1.0, label='applied')
+        if torque_limit:
+            for sign in (1.0, -1.0):
+                ax.axhline(sign * torque_limit, color='r', ls=':', lw=0.8)
+            ax.set_ylim(-1.5 * torque_limit, 1.5 * torque_limit)
+        ax.set_ylabel(f'$M_{axis}$ [N m]')
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc='best')
+    return _save(fig, outdir, 'torque.png')
+
+
+def plot_velocity(series, outdir, title):
+    """Fig. 9: speed, flight-path angle and the body-frame velocity components."""
+    fig, axes = _three_axes(title)
+    t = series['t']
+    if series.has_data('speed'):
+        axes[0].plot(t, series['speed'])
+    axes[0].set_ylabel('V [m/s]')
+    if series.has_data('theta'):
+        axes[1].plot(t, series['theta'] * DEG, label=r'$\theta$')
+    if series.has_data('gamma_v'):
+        axes[1].plot(t, series['gamma_v'] * DEG, label=r'$\gamma_v$')
+    axes[1].set_ylabel('[deg]')
+    axes[1].legend(loc='best')
+    for name, axis in zip(tsc.VELOCITY_COLUMNS, AXIS_LABELS):
+        if series.has_data(name):
+            axes[2].plot(t, series[name], label=f'$v_{{B,{axis}}}$')
+    axes[2].set_ylabel('body velocity [m/s]')
+    axes[2].legend(loc='best')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return _save(fig, outdir, 'velocity.png')
+
+
+def plot_observer(series, outdir, title, loop):
+    """Observer estimate against the true lumped term (``loop`` = ``outer`` or ``inner``)."""
+    if loop == 'outer':
+        hats, truths, unit = tsc.OUTER_ESTIMATE_COLUMNS, tsc.OUTER_TRUTH_COLUMNS, 'deg/s'
+        symbol = r'\Delta f'
+    elif loop == 'inner':
+        hats, truths, unit = tsc.INNER_ESTIMATE_COLUMNS, tsc.INNER_TRUTH_COLUMNS, 'deg/s$^2$'
+        symbol = r'\Delta d'
+    else:
+        raise ValueError(f'loop must be "outer" or "inner", got {loop!r}')
+    fig, axes = _three_axes(title)
+    t = series['t']
+    for ax, hat, truth, axis in zip(axes, hats, truths, AXIS_LABELS):
+        if series.has_data(truth):
+            ax.plot(t, series[truth] * DEG, 'k', lw=1.0, label='truth')
+        if series.has_data(hat):
+            ax.plot(t, series[hat] * DEG, 'C1--', lw=1.0, label='estimate')
+        ax.set_ylabel(f'${symbol}_{axis}$ [{unit}]')
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc='best')
+    return _save(fig, outdir, f'observer_{loop}.png')
+
+
+def plot_run(series, outdir, label='', torque_limit=None):
+    """Write every figure of one run into ``outdir``; returns the list of PNG paths."""
+    os.makedirs(outdir, exist_ok=True)
+    title = label
+    return [
+        plot_trajectory(series, outdir, f'{title}: trajectory'),
+        plot_attitude(series, outdir, f'{title}: attitude tracking'),
+        plot_tracking_error(series, outdir, f'{title}: attitude tracking error'),
+        plot_rates(series, outdir, f'{title}: body rates'),
+        plot_torque(series, outdir, f'{title}: control torque', torque_limit),
+        plot_velocity(series, outdir, f'{title}: velocities'),
+        plot_observer(series, outdir, f'{title}: outer observer', 'outer'),
+        plot_observer(series, outdir, f'{title}: inner observer', 'inner'),
+    ]
+
+
+def plot_comparison(series_by_label, outdir, name='comparison', title=''):
+    """Overlay the attitude and tracking errors of several runs (Figs. 5-6 style).
+
+    Parameters
+    ----------
+    series_by_label : dict
+        ``{label: TimeSeries}``, plotted in insertion order.
+    """
+    if not series_by_label:
+        raise ValueError('plot_comparison needs at least one run')
+    os.makedirs(outdir, exist_ok=True)
+    fig, axes = plt.subplots(3, 2, figsize=(12.0, 7.5), sharex=True)
+    fig.suptitle(title or 'attitude tracking: ' + ', '.join(series_by_label))
+    first = next(iter(series_by_label.values()))
+    for j, (command, label) in enumerate(zip(tsc.COMMAND_COLUMNS, ATTITUDE_LABELS)):
+        axes[j, 0].plot(first['t'], first[command] * DEG, 'k--', lw=1.0, label='command')
+        axes[j, 0].set_ylabel(label + ' [deg]')
+        axes[j, 1].set_ylabel(label + r' $-$ command [deg]')
+    for run_label, series in series_by_label.items():
+        t = series['t']
+        errors = _tracking_error_deg(series)
+        for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
+            axes[j, 0].plot(t, series[name] * DEG, lw=1.0, label=run_label)
+            axes[j, 1].plot(t, errors[:, j], lw=0.8, label=run_label)
+    for ax in axes.flat:
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel('t [s]')
+    axes[-1, 1].set_xlabel('t [s]')
+    axes[0, 0].legend(loc='best', fontsize='small')
+    axes[0, 1].legend(loc='best', fontsize='small')
+    return _save(fig, outdir, f'{name}.png')
