@@ -1,0 +1,438 @@
+"""rlv_recorder: record every ``/rlv/...`` topic and ``/clock`` into a rosbag2 MCAP bag.
+
+Usage::
+
+    python -m rlv_recorder.recorder_node [BAG_DIR] [--topics T ...] [--log-time sim|wall]
+        [--stop-after-clock S] [--stop-when-idle S] [--ready-file F] [--ros-args ...]
+
+The node only subscribes (never on the lockstep critical path). Subscriptions are generic
+(``raw=True``: the CDR bytes, no deserialisation). The executor thread only appends
+``(topic, bytes, times)`` to a deque; a writer thread turns them into MCAP records
+(`rlv_recorder.core.bag_writer`). Topics are discovered from the graph every
+``--discovery-period`` seconds for the whole run; the topics of the interface contract
+(`rlv_common.topics.TOPICS`) are subscribed at start so that nothing published after
+``READY`` is missed.
+
+log_time (docs/recording.md): ``sim`` (default, lockstep) = the header stamp (messages whose
+first field is a Header or a Time, e.g. /clock), else the latest /clock received; ``wall``
+(real-time mode) = the receive time (rmw ``received_timestamp``). publish_time = the
+publisher's source timestamp (wall clock) in both modes.
+
+Stops on SIGINT/SIGTERM (after taking what DDS has already delivered), at
+``--stop-after-clock S`` (the first /clock >= S s, plus a short drain), or after
+``--stop-when-idle S`` seconds without messages once recording has started. On exit it
+prints the per-topic counts and writes ``BAG_DIR/recorder_stats.json``.
+Exit status: 0 ok, 2 bad arguments or unusable output path, 3 write error during the run.
+"""
+import argparse
+import collections
+import datetime
+import importlib
+import json
+import os
+import signal
+import sys
+import threading
+import time
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .core import bag_writer, msg_definitions, qos_yaml, stamps
+
+NODE_NAME = 'rlv_recorder'
+DEFAULT_PREFIXES = ('/rlv/',)
+CLOCK_TOPIC = '/clock'
+# Deep reader queues: DDS hands samples to the reader at once, the executor takes them
+# later; a deep keep-last queue keeps a burst while Python catches up.
+SUBSCRIPTION_DEPTH = 5000
+DRAIN_QUIET_S = 0.2
+DRAIN_MAX_S = 2.0
+STATS_FILE = 'recorder_stats.json'
+
+
+def message_class(type_name):
+    """The Python message class of ``pkg/msg/Type`` (imports ``pkg.msg``)."""
+    package, name = msg_definitions.split_type_name(type_name)
+    try:
+        return getattr(importlib.import_module(f'{package}.msg'), name)
+    except (ImportError, AttributeError):
+        raise msg_definitions.MessageDefinitionError(
+            f'message type {type_name} is not installed (no module {package}.msg.{name})'
+        ) from None
+
+
+def qos_to_dict(profile):
+    """rclpy QoSProfile -> `qos_yaml` dict."""
+    def ns(duration):
+        return int(duration.nanoseconds)
+    return qos_yaml.make_profile(
+        history=int(profile.history), depth=int(profile.depth),
+        reliability=int(profile.reliability), durability=int(profile.durability),
+        liveliness=int(profile.liveliness), deadline_ns=ns(profile.deadline),
+        lifespan_ns=ns(profile.lifespan), lease_ns=ns(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
+
+
+def request_qos(offers, depth=SUBSCRIPTION_DEPTH):
+    """Subscription QoS compatible with every offer (rosbag2's adaptation), deep queue."""
+    adapted = qos_yaml.adapt_offers(offers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy(adapted['reliability']),
+        durability=DurabilityPolicy(adapted['durability']))
+
+
+def default_bag_dir(root=None):
+    """``runs/rlv_YYYYmmdd_HHMMSS`` under ``root`` (``$RLV_ROOT`` or the cwd)."""
+    root = root or os.environ.get('RLV_ROOT') or os.getcwd()
+    stamp = datetime.datetime.now().strftime('%Y%m%d_%H%M%S')
+    return os.path.join(root, 'runs', f'rlv_{stamp}')
+
+
+class WriterThread(threading.Thread):
+    """Consumes the recorder's queue and writes the bag (log-time rule: module docstring)."""
+
+    def __init__(self, writer, log_time_mode):
+        super().__init__(name='rlv_recorder_writer', daemon=True)
+        self.writer = writer
+        self.log_time_mode = log_time_mode
+        self.queue = collections.deque()
+        self.finish = threading.Event()
+        self.latest_clock_ns = None
+        self.error = None
+        self.written = collections.Counter()
+        self._stamped = {}
+
+    def run(self):
+        queue = self.queue
+        while True:
+            try:
+                item = queue.popleft()
+            except IndexError:
+                if self.finish.is_set():
+                    break
+                if self.error is None:
+                    self._guard(self.writer.poll)
+                time.sleep(0.002)
+                continue
+            if self.error is None:
+                self._guard(self._handle, item)
+
+    def _guard(self, func, *args):
+        try:
+            func(*args)
+        except OSError as exc:  # e.g. ENOSPC: stop writing, keep counting, report at exit
+            self.error = f'{exc.strerror or exc} while writing {self.writer.path}'
+            self.writer.abort()
+
+    def _handle(self, item):
+        kind = item[0]
+        if kind == 'topic':
+            _, topic, type_name, offers = item
+            self.writer.add_topic(topic, type_name, offers)
+            self._stamped[topic] = msg_definitions.first_field_is_time(type_name)
+            return
+        _, topic, data, received_ns, source_ns, sequence = item
+        stamped = self._stamped[topic]
+        stamp = None
+        if stamped:
+            try:
+                stamp = stamps.leading_stamp_ns(data)
+            except stamps.StampError:
+                stamp = None
+        if topic == CLOCK_TOPIC and stamp is not None:
+            self.latest_clock_ns = stamp
+        if self.log_time_mode == 'wall':
+            log_time = received_ns
+        elif stamp is not None:
+            log_time = stamp
+        else:
+            log_time = self.latest_clock_ns or 0
+        self.writer.write(topic, log_time, data, publish_time_ns=source_ns, sequence=sequence)
+        self.written[topic] += 1
+
+
+class Recorder(Node):
+    """Generic recorder node (see module docstring)."""
+
+    def __init__(self, writer_thread, topics=None, prefixes=DEFAULT_PREFIXES,
+                 discovery_period=0.2, known_types=None):
+        super().__init__(NODE_NAME)
+        self.writer_thread = writer_thread
+        self.explicit = list(topics) if topics else None
+        self.prefixes = tuple(prefixes)
+        self.received = collections.Counter()
+        self.last_message_wall = None
+        self._subs = {}
+        self._requested = {}
+        self._types = {}
+        self._announced = set()
+        for topic, type_name in (known_types or {}).items():
+            if self._wanted(topic):
+                self._subscribe(topic, type_name, known_qos(topic))
+        self.discover()
+        self.create_timer(discovery_period, self.discover)
+
+    def _wanted(self, topic):
+        if self.explicit is not None:
+            return topic in self.explicit
+        return topic == CLOCK_TOPIC or topic.startswith(self.prefixes)
+
+    def _offers(self, topic):
+        return [qos_to_dict(info.qos_profile)
+                for info in self.get_publishers_info_by_topic(topic)]
+
+    def discover(self):
+        """Subscribe to new matching topics; re-subscribe when an offer is incompatible."""
+        for topic, types in self.get_topic_names_and_types():
+            if not self._wanted(topic) or not types:
+                continue
+            offers = self._offers(topic)
+            if topic not in self._subs:
+                self._subscribe(topic, types[0], request_qos(offers))
+            elif offers and not _compatible(self._requested[topic], offers):
+                self.get_logger().warning(
+                    f'{topic}: re-subscribing with a QoS compatible with its publishers')
+                self.destroy_subscription(self._subs.pop(topic))
+                self._subscribe(topic, self._types[topic], request_qos(offers))
+
+    def _subscribe(self, topic, type_name, qos):
+        try:
+            cls = message_class(type_name)
+            msg_definitions.full_definition(type_name)
+        except (msg_definitions.MessageDefinitionError, ValueError) as exc:
+            if topic not in self._announced:
+                self.get_logger().error(f'not recording {topic}: {exc}')
+                self._announced.add(topic)
+            return
+
+        def callback(data, info=None, topic=topic):
+            self._on_message(topic, data, info)
+
+        self._types[topic] = type_name
+        self._requested[topic] = qos
+        self._subs[topic] = self.create_subscription(cls, topic, callback, qos, raw=True)
+
+    def _on_message(self, topic, data, info):
+        # Cheap on purpose: the writer thread does the rest.
+        now = time.time_ns()
+        self.last_message_wall = now
+        if topic not in self._announced:
+            self._announced.add(topic)
+            self.writer_thread.queue.append(
+                ('topic', topic, self._types[topic], self._offers(topic)))
+        received = now
+        source = now
+        sequence = self.received[topic] + 1
+        if info:
+            received = info.get('received_timestamp') or now
+            source = info.get('source_timestamp') or received
+            sequence = info.get('publication_sequence_number') or sequence
+        self.received[topic] += 1
+        self.writer_thread.queue.append(('msg', topic, data, received, source,
+                                         sequence))
+
+
+def known_qos(topic):
+    """Subscription QoS for a contract topic before any publisher is seen (rlv_common.qos)."""
+    reliability = ReliabilityPolicy.BEST_EFFORT if topic == CLOCK_TOPIC \
+        else ReliabilityPolicy.RELIABLE
+    durability = DurabilityPolicy.VOLATILE if topic == CLOCK_TOPIC \
+        else DurabilityPolicy.TRANSIENT_LOCAL
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SUBSCRIPTION_DEPTH,
+                      reliability=reliability, durability=durability)
+
+
+def _compatible(requested, offers):
+    """True when every offer can serve the requested reliability and durability."""
+    for offer in offers:
+        if requested.reliability == ReliabilityPolicy.RELIABLE and \
+                offer['reliability'] != qos_yaml.RELIABILITY['reliable']:
+            return False
+        if requested.durability == DurabilityPolicy.TRANSIENT_LOCAL and \
+                offer['durability'] != qos_yaml.DURABILITY['transient_local']:
+            return False
+    return True
+
+
+def contract_types():
+    """``{topic: type}`` of the interface contract (empty if rlv_common is unavailable)."""
+    try:
+        from rlv_common import topics
+    except ImportError:
+        return {}
+    return {info.name: info.type for info in topics.TOPICS}
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='python -m rlv_recorder.recorder_node',
+        description='Record /rlv/... topics and /clock into a rosbag2 MCAP bag directory.')
+    parser.add_argument('bag', nargs='?', help='bag directory to create '
+                        '(default: $RLV_ROOT/runs/rlv_<timestamp>)')
+    parser.add_argument('--topics', nargs='+', metavar='TOPIC',
+                        help='record exactly these topics (default: /clock and /rlv/...)')
+    parser.add_argument('--log-time', choices=('sim', 'wall'), default='sim',
+                        help='log_time source: header stamp / latest /clock (lockstep, '
+                        'default) or receive wall time (real-time mode)')
+    parser.add_argument('--stop-after-clock', type=float, metavar='S',
+                        help='stop once /clock reaches S seconds (after a short drain)')
+    parser.add_argument('--stop-when-idle', type=float, metavar='S',
+                        help='stop when no message arrived for S seconds after the first')
+    parser.add_argument('--max-duration', type=float, metavar='S',
+                        help='stop after S seconds of wall time whatever happens')
+    parser.add_argument('--ready-file', help='create this file once subscribed')
+    parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd')
+    parser.add_argument('--chunk-kb', type=int, default=bag_writer.DEFAULT_CHUNK_BYTES // 1024)
+    parser.add_argument('--chunk-span', type=float, default=1.0, metavar='S',
+                        help='close a chunk after S s of log time or of wall time (default 1)')
+    parser.add_argument('--min-free-mb', type=float,
+                        default=bag_writer.DEFAULT_MIN_FREE_BYTES / 2**20)
+    parser.add_argument('--discovery-period', type=float, default=0.2, metavar='S')
+    parser.add_argument('--no-contract-topics', action='store_true',
+                        help='do not pre-subscribe the rlv_common.topics contract topics')
+    return parser
+
+
+class _StopFlag:
+    def __init__(self):
+        self.reason = None
+
+    def set(self, reason):
+        if self.reason is None:
+            self.reason = reason
+
+
+def _install_signals(flag):
+    def handler(signum, _frame):
+        flag.set(signal.Signals(signum).name)
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+
+
+def _spin_until_stopped(executor, node, writer_thread, args, flag):
+    start = time.monotonic()
+    clock_reached_at = None
+    stop_after_ns = None if args.stop_after_clock is None else \
+        int(round(args.stop_after_clock * 1e9))
+    while flag.reason is None:
+        executor.spin_once(timeout_sec=0.05)
+        now = time.monotonic()
+        if stop_after_ns is not None and clock_reached_at is None:
+            latest = writer_thread.latest_clock_ns
+            if latest is not None and latest >= stop_after_ns:
+                clock_reached_at = now
+        if clock_reached_at is not None and now - clock_reached_at >= DRAIN_QUIET_S:
+            flag.set(f'/clock reached {args.stop_after_clock} s')
+        if args.stop_when_idle is not None and node.last_message_wall is not None and \
+                time.time_ns() - node.last_message_wall >= args.stop_when_idle * 1e9:
+            flag.set(f'idle for {args.stop_when_idle} s')
+        if args.max_duration is not None and now - start >= args.max_duration:
+            flag.set(f'max duration {args.max_duration} s')
+        if writer_thread.error:
+            flag.set('write error')
+
+
+def _drain(executor, node):
+    """Take what DDS has already delivered: spin until quiet (bounded)."""
+    start = time.monotonic()
+    while time.monotonic() - start < DRAIN_MAX_S:
+        before = sum(node.received.values())
+        executor.spin_once(timeout_sec=DRAIN_QUIET_S / 4)
+        executor.spin_once(timeout_sec=DRAIN_QUIET_S / 4)
+        if sum(node.received.values()) == before:
+            break
+
+
+def write_stats(bag_dir, stats):
+    """Write ``bag_dir/recorder_stats.json``; returns its path."""
+    path = os.path.join(bag_dir, STATS_FILE)
+    with open(path, 'w', encoding='utf-8') as handle:
+        json.dump(stats, handle, indent=2, sort_keys=True)
+    return path
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = []
+    if '--ros-args' in argv:
+        index = argv.index('--ros-args')
+        argv, ros_args = argv[:index], argv[index:]
+    args = build_parser().parse_args(argv)
+    bag_dir = os.path.abspath(args.bag or default_bag_dir())
+    custom = {'recorder': 'rlv_recorder', 'log_time': args.log_time}
+    try:
+        writer = bag_writer.BagWriter(
+            bag_dir, compression=args.compression, chunk_bytes=args.chunk_kb * 1024,
+            chunk_span_ns=int(args.chunk_span * 1e9), chunk_wall_s=args.chunk_span,
+            min_free_bytes=int(args.min_free_mb * 2**20), custom_data=custom)
+    except (bag_writer.BagWriterError, ValueError) as exc:
+        print(f'rlv_recorder: error: {exc}', file=sys.stderr)
+        return 2
+    writer_thread = WriterThread(writer, args.log_time)
+    writer_thread.start()
+    flag = _StopFlag()
+    rclpy.init(args=['rlv_recorder'] + ros_args,
+               signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    _install_signals(flag)
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor()
+    node = None
+    wall_start = time.time()
+    try:
+        node = Recorder(writer_thread, topics=args.topics,
+                        discovery_period=args.discovery_period,
+                        known_types={} if args.no_contract_topics else contract_types())
+        executor.add_node(node)
+        executor.spin_once(timeout_sec=0.01)
+        if args.ready_file:
+            with open(args.ready_file, 'w', encoding='utf-8') as handle:
+                handle.write(bag_dir + '\n')
+        print(f'rlv_recorder: READY recording to {bag_dir}', flush=True)
+        _spin_until_stopped(executor, node, writer_thread, args, flag)
+        _drain(executor, node)
+    finally:
+        writer_thread.finish.set()
+        writer_thread.join()
+        received = dict(node.received) if node else {}
+        if node is not None:
+            executor.remove_node(node)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return _finish(writer, writer_thread, received, bag_dir, flag, args, wall_start)
+
+
+def _finish(writer, writer_thread, received, bag_dir, flag, args, wall_start):
+    status = 'complete'
+    if writer_thread.error is None:
+        try:
+            info = writer.close()
+        except OSError as exc:
+            writer_thread.error = f'{exc.strerror or exc} while finishing {writer.path}'
+    if writer_thread.error is not None:
+        status = f'write error: {writer_thread.error}'
+        info = writer.metadata()
+    stats = {
+        'bag': bag_dir, 'status': status, 'stop_reason': flag.reason,
+        'log_time': args.log_time, 'received': received,
+        'written': dict(writer_thread.written), 'message_count': info['message_count'],
+        'latest_clock_ns': writer_thread.latest_clock_ns,
+        'wall_duration_s': round(time.time() - wall_start, 3),
+        'bytes': os.path.getsize(os.path.join(bag_dir, writer.file_name)),
+    }
+    try:
+        write_stats(bag_dir, stats)
+    except OSError as exc:
+        print(f'rlv_recorder: cannot write {STATS_FILE}: {exc}', file=sys.stderr)
+    print(f'rlv_recorder: {status}: {stats["message_count"]} messages in {bag_dir} '
+          f'(stopped: {flag.reason})')
+    for topic in sorted(received):
+        print(f'  {topic}: received {received[topic]}, written '
+              f'{writer_thread.written.get(topic, 0)}')
+    return 0 if writer_thread.error is None else 3
+
+
+if __name__ == '__main__':
+    sys.exit(main())

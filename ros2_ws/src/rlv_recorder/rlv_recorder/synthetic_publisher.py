@@ -1,0 +1,120 @@
+"""A stand-in for the node graph's output: every contract topic at a lockstep-like pace.
+
+``python -m rlv_recorder.synthetic_publisher --steps N [--steps-per-second R] [--counts F]``
+
+Per step k (stamp k*dt) it publishes /clock, nav_msgs/Odometry on /rlv/state/odometry and a
+Vector3Stamped on every other ``/rlv/...`` contract topic, with the graph's QoS
+(`rlv_common.qos`) and values that are a known function of (topic index, k), so that tests
+can check every recorded value (`expected_vector`). It waits for ``--wait-subscribers``
+matched subscriptions on /clock before step 0, and writes the per-topic published counts
+to ``--counts`` as JSON. Used by the recorder tests and the benchmark (scripts/
+benchmark_recorder.sh), never by the flight software.
+"""
+import argparse
+import json
+import sys
+import time
+
+import rclpy
+from rclpy.node import Node
+
+DT_NS = 10_000_000
+
+
+def expected_vector(topic_index, step):
+    """The (x, y, z) published on the topic_index-th vector topic at step k (floats)."""
+    return (topic_index + step * 1e-3, -0.5 * step, float(step % 7) - 1.25e-7 * topic_index)
+
+
+def vector_topics():
+    from rlv_common import topics
+    return [t.name for t in topics.TOPICS
+            if t.type == topics.VECTOR and t.name.startswith('/rlv/')]
+
+
+class SyntheticGraph(Node):
+    """Publishers of the contract topics (see module docstring)."""
+
+    def __init__(self, name='rlv_synthetic_graph'):
+        super().__init__(name)
+        from geometry_msgs.msg import Vector3Stamped
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+        from rlv_common import qos, topics
+        self._types = (Vector3Stamped, Odometry, Clock)
+        self.clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK_QOS)
+        self.odom_pub = self.create_publisher(Odometry, topics.ODOMETRY, qos.DATA_QOS)
+        self.vector_pubs = [(name, self.create_publisher(Vector3Stamped, name, qos.DATA_QOS))
+                            for name in vector_topics()]
+        self.counts = {topics.CLOCK: 0, topics.ODOMETRY: 0}
+        self.counts.update({name: 0 for name, _ in self.vector_pubs})
+
+    def publish_step(self, step):
+        vector_cls, odom_cls, clock_cls = self._types
+        sec, nanosec = divmod(step * DT_NS, 1_000_000_000)
+        clock = clock_cls()
+        clock.clock.sec, clock.clock.nanosec = sec, nanosec
+        self.clock_pub.publish(clock)
+        self.counts['/clock'] += 1
+        for index, (name, pub) in enumerate(self.vector_pubs):
+            msg = vector_cls()
+            msg.header.stamp = clock.clock
+            msg.vector.x, msg.vector.y, msg.vector.z = expected_vector(index, step)
+            pub.publish(msg)
+            self.counts[name] += 1
+        odom = odom_cls()
+        odom.header.stamp = clock.clock
+        odom.header.frame_id = 'launch'
+        odom.child_frame_id = 'body'
+        odom.pose.pose.position.x = float(step)
+        odom.pose.pose.orientation.w = 1.0
+        odom.twist.twist.linear.x = 5941.0 - step * 1e-2
+        self.odom_pub.publish(odom)
+        self.counts['/rlv/state/odometry'] += 1
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='python -m rlv_recorder.synthetic_publisher')
+    parser.add_argument('--steps', type=int, required=True)
+    parser.add_argument('--steps-per-second', type=float, default=100.0,
+                        help='wall-clock pace (0: as fast as possible)')
+    parser.add_argument('--counts', help='write the published counts here (JSON)')
+    parser.add_argument('--wait-subscribers', type=int, default=0,
+                        help='wait until /clock has this many subscriptions')
+    parser.add_argument('--wait-timeout', type=float, default=20.0)
+    parser.add_argument('--linger', type=float, default=0.5,
+                        help='keep publishers alive S seconds after the last step')
+    args = parser.parse_args(argv)
+    rclpy.init()
+    node = SyntheticGraph()
+    try:
+        deadline = time.monotonic() + args.wait_timeout
+        while node.clock_pub.get_subscription_count() < args.wait_subscribers:
+            if time.monotonic() > deadline:
+                print('synthetic_publisher: no subscriber on /clock', file=sys.stderr)
+                return 1
+            rclpy.spin_once(node, timeout_sec=0.05)
+        time.sleep(0.3)  # let the other topics' matching finish too
+        start = time.monotonic()
+        for step in range(args.steps):
+            if args.steps_per_second > 0:
+                delay = start + step / args.steps_per_second - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+            node.publish_step(step)
+        elapsed = time.monotonic() - start
+        print(f'synthetic_publisher: {args.steps} steps in {elapsed:.2f} s', flush=True)
+        if args.counts:
+            with open(args.counts, 'w', encoding='utf-8') as handle:
+                json.dump(node.counts, handle, indent=1)
+        time.sleep(args.linger)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
