@@ -1,0 +1,46 @@
+"""Command line of the gain checker: ``scripts/check_gains.sh FILE.yaml [--json OUT]``.
+
+Prints every condition of Table 1, eq. (32) and (21)/(39) with its value and PASS/FAIL.
+Exit codes: 0 all conditions pass, 1 some fail, 2 bad input (one-line error, no traceback).
+"""
+import argparse
+import json
+import sys
+
+from rlv_controller.core.gain_check import (
+    all_passed, check_param_file, format_table, GainCheckError, ParamFileError)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise GainCheckError(message)
+
+
+def main(argv=None):
+    """Entry point; returns the exit code."""
+    parser = _Parser(prog='check_gains.sh', description=__doc__.split('\n')[0])
+    parser.add_argument('params_file', help='ROS 2 params YAML')
+    parser.add_argument('--json', metavar='OUT', help='also write the rows as JSON')
+    parser.add_argument('--observer', help='seso, steso or both (overrides gain_check.observer)')
+    try:
+        args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+        rows = check_param_file(args.params_file, args.observer)
+    except (GainCheckError, ParamFileError, ValueError, TypeError) as err:
+        print(f'check_gains: error: {err}', file=sys.stderr)
+        return 2
+    print(format_table(rows))
+    passed = all_passed(rows)
+    if args.json:
+        try:
+            with open(args.json, 'w', encoding='utf-8') as stream:
+                json.dump({'file': args.params_file, 'all_pass': passed,
+                           'conditions': [row.as_dict() for row in rows]}, stream, indent=2)
+                stream.write('\n')
+        except OSError as err:
+            print(f'check_gains: error: cannot write {args.json}: {err}', file=sys.stderr)
+            return 2
+    return 0 if passed else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
