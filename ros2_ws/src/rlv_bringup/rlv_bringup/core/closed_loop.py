@@ -208,8 +208,10 @@ class ClosedLoop:
         return np.concatenate((
             (self.k * self.dt,), out.attitude, out.angular_velocity, omega_d, d_omega_d,
             omega_c, d_omega_c, torque, demand, df_hat, df_true, dd_hat, dd_true,
-            out.euler_angles, out.flight_condition, out.flight_path, out.position_L,
-            out.velocity_B))
+            out.euler_angles,
+            (out.mach, out.dynamic_pressure, out.altitude,
+             out.speed, out.flight_path_angle, out.bank_angle),
+            out.position_L, out.velocity_B))
 
     def check(self, row):
         """Raise `DivergenceError` naming the cause if the row of step k is out of bounds."""

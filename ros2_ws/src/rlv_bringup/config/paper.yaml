@@ -1,0 +1,84 @@
+# Reproduction configuration of Mu et al. (IEEE Access 2019): Table 3 gains AS PRINTED
+# (gamma_Omega = gamma_omega = 1.5), plus the documented choices for everything the paper
+# leaves open (docs/scenarios.md explains each value). ONE file for the in-process reference
+# loop (scripts/run_reference.sh --params) and the node graph (--ros-args --params-file).
+# SI units and radians unless a key says _deg.
+/**:
+  ros__parameters:
+    dt: 0.01                      # s, flight-software step (paper: 0.01 s, 100 Hz)
+    use_sim_time: true            # the plant owns time (lockstep, /clock)
+
+rlv_plant:
+  ros__parameters:
+    vehicle_file: ''              # '' = packaged HORUS-2B (rlv_dynamics/data/horus2b.yaml)
+    torque_limit: [5.0e+5, 5.0e+5, 5.0e+5]   # N m per axis; SAME as inner_controller
+    initial:
+      attitude_deg: [51.2452, -2.0498, 180.0]    # alpha, beta, Euler roll (paper, Sec. V)
+      angular_velocity_deg_s: [0.0, 0.0, 0.0]    # paper, Sec. V
+      altitude: 70000.0           # m (design notes sec. 1: Mach 20 at 70 km)
+      speed: 5941.0               # m/s
+      flight_path_angle_deg: -0.5
+    disturbance:
+      enabled: true
+      amplitude: [1.0e+4, 2.0e+4, 2.0e+4]        # N m
+      angular_frequency: [0.5, 0.3, 0.4]         # rad/s
+      phase: [0.0, 0.5, 1.0]                     # rad
+      bias: [0.0, 0.0, 0.0]                      # N m
+
+rlv_guidance:
+  ros__parameters: {}
+
+outer_observer:
+  ros__parameters:
+    seso:                         # eq. (5); Sec. V SISO values reused per axis
+      beta_1: 4.0
+      beta_2: 18.0
+      a: 2.0                      # E11a
+      b: 18.0                     # E11b
+    steso:                        # eq. (42) with stabilising signs; Sec. V values
+      beta_1: 5.0
+      beta_2: 20.0
+      beta_3: 1.5
+      beta_4: 150.0
+      a: 0.5
+
+inner_observer:
+  ros__parameters:
+    inertia: [56241.0, 1.0e+6, 985392.0]         # kg m^2, J0 of the COM (paper)
+    seso:                         # eq. (15) corrected; Sec. V SISO values reused per axis
+      beta_1: 4.0
+      beta_2: 18.0
+      a: 2.0
+      b: 18.0
+    steso:
+      beta_1: 5.0
+      beta_2: 20.0
+      beta_3: 1.5
+      beta_4: 150.0
+      a: 0.5
+
+outer_controller:
+  ros__parameters:
+    law: proposed                 # proposed (eq. 24) | compared
+    k: 2.0                        # k_Omega      (Table 3)
+    k1: 2.0                       # k_Omega1
+    k2: 4.0                       # k_Omega2
+    k3: 1.0                       # k_Omega3
+    k4: 0.5                       # k_Omega4
+    gamma: 1.5                    # gamma_Omega  (Table 3 as printed; theory needs < 1)
+    epsilon: 1.0e-3               # rad, boundary layer of sat (not given by the paper)
+
+inner_controller:
+  ros__parameters:
+    law: proposed                 # proposed (eq. 41) | compared
+    k: 15.0                       # k_omega      (Table 3)
+    k1: 5.0                       # k_omega1
+    k2: 4.5                       # k_omega2
+    k3: 0.2                       # k_omega3
+    k4: 0.2                       # k_omega4
+    gamma: 1.5                    # gamma_omega  (Table 3 as printed; theory needs < 1)
+    epsilon: 1.0e-3               # rad/s, boundary layer of sat (not given by the paper)
+    inertia: [56241.0, 1.0e+6, 985392.0]         # kg m^2, J0 (paper)
+    torque_limit: [5.0e+5, 5.0e+5, 5.0e+5]       # N m per axis; SAME as rlv_plant
+    use_rate_command_derivative: true            # d omega_c/dt feed-forward of eq. (41)
+    anti_windup: true             # conditional integration while saturated
