@@ -20,6 +20,8 @@ Inputs may be scalars or arrays; ``a`` and ``b`` broadcast against ``x`` (per-ax
 """
 import numpy as np
 
+_TANH_SATURATED = 40.0
+
 
 def _check_shape_params(a, b):
     a = np.asarray(a, dtype=float)
@@ -49,8 +51,11 @@ def sigm(x, a, b):
         Same shape as the broadcast of ``x``, ``a``, ``b``.
     """
     a, b = _check_shape_params(a, b)
-    # 1/(1+e^-u) - 1/2 == tanh(u/2)/2 exactly; tanh cannot overflow for any finite u.
-    return 0.5 * a * np.tanh(0.5 * b * np.asarray(x, dtype=float))
+    # 1/(1+e^-u) - 1/2 == tanh(u/2)/2. Clipping |b x / 2| at 40 (tanh(40) == 1.0 in
+    # float64) keeps b * x from overflowing for huge x without changing any result.
+    x = np.clip(np.asarray(x, dtype=float), -_TANH_SATURATED / (0.5 * b),
+                _TANH_SATURATED / (0.5 * b))
+    return 0.5 * a * np.tanh(0.5 * b * x)
 
 
 def sigm_derivative(x, a, b):
