@@ -52,7 +52,7 @@ PARAMETER_DEFAULTS = {
     'initial.speed': 5941.0,                 # m/s (Mach 20 at 70 km)
     'initial.flight_path_angle_deg': -0.5,   # deg
     'initial.heading_deg': 180.0,            # deg, 180 = back along -x_L to the launch site
-    'initial.downrange': 1.5e6,              # m, great-circle distance along +x_L
+    'initial.downrange': 1.6e6,              # m, great-circle distance along +x_L
     'initial.crossrange': 0.0,               # m, great-circle distance towards +z_L
     'initial.attitude_deg': [51.2452, -2.0498, 180.0],  # alpha, beta, Euler roll (paper)
     'initial.angular_velocity_deg_s': [0.0, 0.0, 0.0],  # wx, wy, wz (paper)
@@ -123,7 +123,7 @@ class PlantConfig:
     initial_speed: float = 5941.0
     initial_flight_path_angle: float = -0.5 * DEG
     initial_heading: float = math.pi
-    initial_downrange: float = 1.5e6
+    initial_downrange: float = 1.6e6
     initial_crossrange: float = 0.0
     initial_attitude: tuple = (51.2452 * DEG, -2.0498 * DEG, math.pi)
     initial_angular_velocity: tuple = (0.0, 0.0, 0.0)
@@ -304,6 +304,21 @@ class RLVPlant:
     def time(self):
         """Simulated time of the current step [s]."""
         return self._time
+
+    def set_attitude(self, orientation_q_lb, angular_velocity=(0.0, 0.0, 0.0)):
+        """Overwrite the attitude and body rates (perfect-tracking checks, tests).
+
+        The quaternion is normalised; position, velocity, step and time are kept.
+        """
+        q = np.asarray(orientation_q_lb, dtype=float).reshape(4)
+        w = np.asarray(angular_velocity, dtype=float).reshape(3)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(w)) and np.linalg.norm(q) > 0):
+            raise PlantError(f'set_attitude needs a finite non-zero quaternion and finite '
+                             f'rates, got {q.tolist()!r}, {w.tolist()!r}')
+        q = q / np.linalg.norm(q)
+        self._state = (*self._state[0:6], *q.tolist(), *w.tolist())
+        self._outputs = None
+        self._unwrap_euler()
 
     def is_finite(self):
         """True when every state scalar is finite."""
