@@ -26,6 +26,10 @@ setup(
     entry_points={
         'console_scripts': [
             # ENTRY_POINTS (rlv_recorder)
+            'recorder_node = rlv_recorder.recorder_node:main',
+            'replay_node = rlv_recorder.replay_node:main',
+            'bag_info = rlv_recorder.bag_info:main',
+            'plot_bag = rlv_recorder.plot_bag:main',
         ],
     },
 )

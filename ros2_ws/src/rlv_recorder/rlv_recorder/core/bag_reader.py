@@ -165,9 +165,10 @@ class BagReader:
             if magic != MCAP_MAGIC:
                 kind = 'is empty' if not magic else 'does not start with the MCAP magic'
                 raise NotABagError(f'{self.mcap_path} is not an MCAP file: it {kind}')
+            handle.seek(0)
             try:
-                header = NonSeekingReader(open(self.mcap_path, 'rb')).get_header()
-            except (McapError, EOFError, ValueError) as exc:
+                header = NonSeekingReader(handle).get_header()
+            except Exception as exc:  # noqa: BLE001 - struct, EOF and mcap errors alike
                 raise CorruptBagError(
                     f'{self.mcap_path}: the MCAP header is unreadable ({exc})') from None
         if header.profile != 'ros2':

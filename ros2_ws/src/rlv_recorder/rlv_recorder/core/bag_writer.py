@@ -178,6 +178,10 @@ class BagWriter:
         """Append one serialized message; closes the chunk when a threshold is reached."""
         record = self._topics[topic]
         log_time_ns = int(log_time_ns)
+        # A message that would stretch the open chunk beyond its span starts a new one.
+        if self._chunk_first_log is not None and \
+                abs(log_time_ns - self._chunk_first_log) >= self._chunk_span_ns:
+            self.flush()
         self._writer.add_message(
             channel_id=record.channel_id, log_time=log_time_ns, data=data,
             publish_time=log_time_ns if publish_time_ns is None else int(publish_time_ns),
@@ -191,8 +195,7 @@ class BagWriter:
         if self._chunk_first_log is None:
             self._chunk_first_log, self._chunk_first_wall = log_time_ns, time.monotonic()
         self._chunk_used += len(data) + MESSAGE_RECORD_OVERHEAD
-        if (self._chunk_used >= self._chunk_bytes
-                or abs(log_time_ns - self._chunk_first_log) >= self._chunk_span_ns):
+        if self._chunk_used >= self._chunk_bytes:
             self.flush()
         else:
             self.poll()

@@ -1,0 +1,141 @@
+"""scripts/bag_info.sh BAG [--json] [--repair]: what a bag holds and whether it is complete.
+
+Prints the storage, duration, start, message count and size, then per topic: type, count,
+mean rate and the offered QoS; for a truncated bag (recorder killed, disk full) how much was
+recovered (bytes readable and the messages of the complete chunks) and, when the recorder's
+``recorder_stats.json`` exists, how many messages it had received. ``--repair`` rewrites a
+truncated bag into a complete one (summary, footer, metadata.yaml); the original MCAP is
+kept as ``*.mcap.truncated``. Exit status: 0 complete, 1 recovered/truncated, 2 not a bag.
+"""
+import argparse
+import json
+import os
+import sys
+
+from .core import bag_reader, bag_writer, qos_yaml
+
+_RELIABILITY = {v: k for k, v in qos_yaml.RELIABILITY.items()}
+_DURABILITY = {v: k for k, v in qos_yaml.DURABILITY.items()}
+
+
+def describe(reader):
+    """A JSON-able dict describing the bag."""
+    stats = None
+    if reader.bag_dir:
+        stats_path = os.path.join(reader.bag_dir, 'recorder_stats.json')
+        if os.path.isfile(stats_path):
+            with open(stats_path, encoding='utf-8') as handle:
+                stats = json.load(handle)
+    topics = []
+    for name in sorted(reader.topics):
+        info = reader.topics[name]
+        qos = qos_yaml.adapt_offers(info.qos_profiles) if info.qos_profiles else None
+        topics.append({
+            'name': name, 'type': info.type, 'count': info.count,
+            'rate_hz': round(info.rate_hz(), 3),
+            'qos': None if qos is None else {
+                'reliability': _RELIABILITY.get(qos['reliability']),
+                'durability': _DURABILITY.get(qos['durability']), 'depth': qos['depth']},
+            'type_description_hash': info.type_hash,
+        })
+    described = {
+        'path': reader.path, 'mcap': reader.mcap_path, 'status': reader.status,
+        'storage_identifier': 'mcap', 'bytes': reader.file_bytes,
+        'message_count': reader.message_count,
+        'start_ns': reader.start_time, 'duration_s': reader.duration_ns() / 1e9,
+        'has_metadata_yaml': reader.metadata is not None, 'topics': topics,
+        'recovery': reader.recovery,
+    }
+    if stats is not None:
+        described['recorder_received'] = sum(stats.get('received', {}).values())
+        described['recorder_status'] = stats.get('status')
+    if reader.metadata is not None:
+        described['metadata_message_count'] = reader.metadata.get('message_count')
+    return described
+
+
+def render(described):
+    """Human-readable text of `describe`."""
+    lines = [
+        f'Bag:          {described["path"]}',
+        f'Files:        {os.path.basename(described["mcap"])} '
+        f'({described["bytes"] / 2**20:.2f} MiB, storage mcap)',
+        f'Status:       {described["status"]}',
+        f'Duration:     {described["duration_s"]:.3f} s',
+        f'Start:        {described["start_ns"]} ns',
+        f'Messages:     {described["message_count"]}',
+    ]
+    recovery = described.get('recovery')
+    if recovery:
+        lines.append(
+            f'Recovered:    TRUNCATED file; {described["message_count"]} messages from the '
+            f'complete chunks, {recovery["readable_bytes"]} of {recovery["file_bytes"]} bytes '
+            f'readable ({recovery["error"]}); run with --repair to rewrite it complete')
+    if 'recorder_received' in described:
+        lost = described['recorder_received'] - described['message_count']
+        lines.append(f'Recorder:     received {described["recorder_received"]} '
+                     f'({described["recorder_status"]}); not in the file: {lost}')
+    if not described['has_metadata_yaml']:
+        lines.append('metadata.yaml: missing (the recorder did not finish)')
+    lines.append('Topics:')
+    for topic in described['topics']:
+        qos = topic['qos']
+        qos_text = 'no QoS recorded' if qos is None else \
+            f'{qos["reliability"]}, {qos["durability"]}, depth {qos["depth"]}'
+        lines.append(f'  {topic["name"]:<40} {topic["type"]:<34} {topic["count"]:>8} msgs '
+                     f'{topic["rate_hz"]:>9.2f} Hz  [{qos_text}]')
+    return '\n'.join(lines)
+
+
+def repair(path):
+    """Rewrite a truncated bag complete; returns the new metadata dict."""
+    reader = bag_reader.BagReader(path)
+    bag_dir = reader.bag_dir or os.path.dirname(reader.mcap_path)
+    if reader.status == 'complete' and reader.metadata is not None:
+        return reader.metadata
+    temporary = os.path.join(bag_dir, '.repair')
+    writer = bag_writer.BagWriter(temporary, min_free_bytes=2 * reader.file_bytes,
+                                  custom_data={'repaired_from': os.path.basename(
+                                      reader.mcap_path)})
+    for name, info in reader.topics.items():
+        writer.add_topic(name, info.type, info.qos_profiles, definition=info.definition,
+                         type_hash=info.type_hash)
+    for message in reader.messages():
+        writer.write(message.topic, message.log_time, message.data,
+                     publish_time_ns=message.publish_time, sequence=message.sequence)
+    writer.close()
+    original = reader.mcap_path
+    os.replace(original, original + '.truncated')
+    os.replace(os.path.join(temporary, writer.file_name), original)
+    info = writer.metadata()
+    info['relative_file_paths'] = [os.path.basename(original)]
+    info['files'][0]['path'] = os.path.basename(original)
+    os.remove(os.path.join(temporary, 'metadata.yaml'))
+    os.rmdir(temporary)
+    bag_writer.write_metadata_file(bag_dir, info)
+    return info
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='scripts/bag_info.sh', description=__doc__.split(
+        '\n')[0])
+    parser.add_argument('bag')
+    parser.add_argument('--json', action='store_true', help='print JSON')
+    parser.add_argument('--repair', action='store_true',
+                        help='rewrite a truncated bag into a complete one')
+    args = parser.parse_args(argv)
+    try:
+        if args.repair:
+            info = repair(args.bag)
+            print(f'bag_info: {args.bag} is complete: {info["message_count"]} messages')
+        reader = bag_reader.BagReader(args.bag)
+    except (bag_reader.BagError, bag_writer.BagWriterError) as exc:
+        print(f'bag_info: error: {exc}', file=sys.stderr)
+        return 2
+    described = describe(reader)
+    print(json.dumps(described, indent=2) if args.json else render(described))
+    return 0 if reader.status == 'complete' else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

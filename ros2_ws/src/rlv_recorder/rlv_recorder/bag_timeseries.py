@@ -1,0 +1,115 @@
+"""Build the reference loop's `TimeSeries` (rlv_bringup.core.timeseries) from a recorded bag.
+
+One row per distinct header stamp of the state topics; each topic fills the columns listed in
+docs/summary-schema.md from the message stamped with that step's time (the value *of step
+k*: the observers' estimate stamped t_k is the one the controllers used at step k). Columns
+whose topic is absent or has no message at a step stay NaN, so `summarize` and the plots of
+rlv_bringup work on any recorded run, complete or recovered after a crash.
+
+``bag_to_timeseries(bag, prefix='')`` reads topics under ``prefix`` (e.g. ``/seso``) for the
+replayed-observer bags of compare_observers.
+"""
+import numpy as np
+from rclpy.serialization import deserialize_message
+
+from .core.bag_reader import BagReader
+
+# topic (without prefix) -> columns (x, y, z of the Vector3Stamped)
+VECTOR_COLUMNS = {
+    '/rlv/state/attitude': ('alpha', 'beta', 'gamma'),
+    '/rlv/state/angular_velocity': ('wx', 'wy', 'wz'),
+    '/rlv/state/euler_angles': ('phi', 'psi', 'roll'),
+    '/rlv/state/flight_condition': ('mach', 'qbar', 'altitude'),
+    '/rlv/state/flight_path': ('speed', 'theta', 'gamma_v'),
+    '/rlv/guidance/attitude_command': ('alpha_d', 'beta_d', 'gamma_d'),
+    '/rlv/guidance/attitude_command_rate': ('dalpha_d', 'dbeta_d', 'dgamma_d'),
+    '/rlv/control/rate_command': ('omega_c_x', 'omega_c_y', 'omega_c_z'),
+    '/rlv/control/rate_command_rate': ('domega_c_x', 'domega_c_y', 'domega_c_z'),
+    '/rlv/control/torque_command': ('M_x', 'M_y', 'M_z'),
+    '/rlv/control/torque_demand': ('M_demand_x', 'M_demand_y', 'M_demand_z'),
+    '/rlv/observer/outer/estimate': ('Df_hat_x', 'Df_hat_y', 'Df_hat_z'),
+    '/rlv/observer/inner/estimate': ('Dd_hat_x', 'Dd_hat_y', 'Dd_hat_z'),
+    '/rlv/truth/outer_disturbance': ('Df_true_x', 'Df_true_y', 'Df_true_z'),
+    '/rlv/truth/inner_disturbance': ('Dd_true_x', 'Dd_true_y', 'Dd_true_z'),
+}
+ODOMETRY = '/rlv/state/odometry'
+ODOMETRY_COLUMNS = ('pos_x', 'pos_y', 'pos_z', 'vel_B_x', 'vel_B_y', 'vel_B_z')
+ROW_TOPIC = '/rlv/state/attitude'
+
+
+def _stamp_ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def read_vectors(reader, topic):
+    """(stamps [ns] int64, values (n, 3) float64) of a Vector3Stamped topic, in bag order."""
+    from geometry_msgs.msg import Vector3Stamped
+    stamps, values = [], []
+    for message in reader.messages([topic]):
+        msg = deserialize_message(message.data, Vector3Stamped)
+        stamps.append(_stamp_ns(msg.header.stamp))
+        values.append((msg.vector.x, msg.vector.y, msg.vector.z))
+    return np.array(stamps, dtype=np.int64), np.array(values, dtype=float).reshape(-1, 3)
+
+
+def read_odometry(reader, topic):
+    """(stamps, (n, 6) position in L and body-frame velocity) of an Odometry topic."""
+    from nav_msgs.msg import Odometry
+    stamps, values = [], []
+    for message in reader.messages([topic]):
+        msg = deserialize_message(message.data, Odometry)
+        p, v = msg.pose.pose.position, msg.twist.twist.linear
+        stamps.append(_stamp_ns(msg.header.stamp))
+        values.append((p.x, p.y, p.z, v.x, v.y, v.z))
+    return np.array(stamps, dtype=np.int64), np.array(values, dtype=float).reshape(-1, 6)
+
+
+def bag_to_timeseries(bag, prefix='', extra=None):
+    """`TimeSeries` of a recorded run (see module docstring).
+
+    Parameters
+    ----------
+    bag : str or BagReader
+        Bag directory/file, or an open reader.
+    prefix : str
+        Namespace the topics were recorded under ('' for the node graph's own names).
+    extra : dict, optional
+        ``{topic: (col_x, col_y, col_z)}`` of further Vector3Stamped topics (full names);
+        their columns are added to the series.
+
+    Returns
+    -------
+    rlv_bringup.core.timeseries.TimeSeries
+        Rows in stamp order; ``t`` = stamp [s].
+    """
+    from rlv_bringup.core.timeseries import STANDARD_COLUMNS, TimeSeries
+    reader = bag if isinstance(bag, BagReader) else BagReader(bag)
+    sources = {prefix + topic: cols for topic, cols in VECTOR_COLUMNS.items()}
+    sources.update(extra or {})
+    columns = list(STANDARD_COLUMNS) + [c for cols in (extra or {}).values() for c in cols
+                                        if c not in STANDARD_COLUMNS]
+    data = {}
+    for topic, cols in sources.items():
+        if topic in reader.topics:
+            data[cols] = read_vectors(reader, topic)
+    if prefix + ODOMETRY in reader.topics:
+        data[ODOMETRY_COLUMNS] = read_odometry(reader, prefix + ODOMETRY)
+    row_cols = sources.get(prefix + ROW_TOPIC)
+    if row_cols in data:
+        row_stamps = np.unique(data[row_cols][0])
+    else:
+        row_stamps = np.unique(np.concatenate([s for s, _ in data.values()])) if data \
+            else np.zeros(0, dtype=np.int64)
+    table = np.full((len(row_stamps), len(columns)), np.nan)
+    index = {name: i for i, name in enumerate(columns)}
+    table[:, index['t']] = row_stamps / 1e9
+    for cols, (stamps, values) in data.items():
+        rows = np.searchsorted(row_stamps, stamps)
+        keep = (rows < len(row_stamps)) & (row_stamps[np.minimum(rows, len(row_stamps) - 1)]
+                                           == stamps)
+        for j, name in enumerate(cols):
+            table[rows[keep], index[name]] = values[keep, j]
+    series = TimeSeries(columns, capacity=max(len(row_stamps), 1))
+    for row in table:
+        series.append_array(row)
+    return series

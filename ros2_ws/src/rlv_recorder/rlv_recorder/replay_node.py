@@ -1,0 +1,267 @@
+"""rlv_replay: republish a recorded bag with its recorded timing and QoS.
+
+Usage (scripts/replay.sh)::
+
+    python -m rlv_recorder.replay_node BAG [--rate R | --as-fast-as-possible] [--clock]
+        [--topics T ...] [--exclude T ...] [--loop] [--start-offset S]
+        [--remap OLD:=NEW ...] [--namespace NS ...] [--sync TOPIC ...]
+        [--wait-for-subscribers N] [--delay S] [--ros-args ...]
+
+- Timing: a message recorded at log time t is published at ``start + (t - t0) / R``
+  (t0 = first replayed log time); ``--rate 0`` / ``--as-fast-as-possible`` does not wait.
+- QoS: each topic's publisher uses the reliability and durability every recorded publisher
+  offered (``offered_qos_profiles``, adapted as rosbag2 does) and the deepest recorded depth.
+- ``--clock``: the player publishes /clock (best effort, as rlv_common.qos) with the log time
+  each time playback time advances to a new log time; the recorded /clock is not replayed.
+- ``--namespace NS`` (repeatable): every topic is published under each namespace
+  (identical inputs to several consumers); ``--remap OLD:=NEW`` renames a topic first.
+- ``--sync TOPIC`` (repeatable, lockstep replay): after the messages of log time t, wait
+  until every sync topic has delivered a message stamped later than t (the next-step output
+  of a reactive node, docs/architecture.md), so that a slow consumer never loses an input.
+  ``--sync-timeout`` ends the replay with a message naming the silent topic.
+
+Exit status: 0 done, 1 interrupted, 2 unusable bag or arguments (message says which topic or
+why), 4 sync timeout.
+"""
+import argparse
+import sys
+import time
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .core import bag_reader, qos_yaml, replay_plan, stamps
+from .recorder_node import message_class
+
+NODE_NAME = 'rlv_replay'
+MIN_DEPTH = 100
+
+
+class SyncTimeout(RuntimeError):
+    """A ``--sync`` topic did not answer in time."""
+
+
+def qos_from_offers(offers, depth_floor=MIN_DEPTH):
+    """Publisher QoS from the recorded offers (reliability/durability adapted, deepest depth)."""
+    adapted = qos_yaml.adapt_offers(offers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=max(adapted['depth'], depth_floor),
+        reliability=ReliabilityPolicy(adapted['reliability']),
+        durability=DurabilityPolicy(adapted['durability']))
+
+
+class Player(Node):
+    """Publishers for the replayed topics and subscriptions for the sync topics."""
+
+    def __init__(self, reader, topics, remaps, namespaces, own_clock, sync_topics):
+        super().__init__(NODE_NAME)
+        self.publishers_by_topic = {}
+        for topic in topics:
+            info = reader.topics[topic]
+            cls = message_class(info.type)
+            qos = qos_from_offers(info.qos_profiles)
+            self.publishers_by_topic[topic] = [
+                self.create_publisher(cls, replay_plan.output_name(topic, remaps, ns), qos)
+                for ns in (namespaces or [''])]
+        self.clock_pub = None
+        if own_clock:
+            from rosgraph_msgs.msg import Clock
+            self.clock_pub = self.create_publisher(Clock, '/clock', QoSProfile(
+                history=HistoryPolicy.KEEP_LAST, depth=1,
+                reliability=ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.VOLATILE))
+            self._clock_cls = Clock
+        self.sync_stamps = {}
+        for topic in sync_topics or ():
+            self.sync_stamps[topic] = None
+            self.create_subscription(
+                _any_type(self, topic), topic,
+                lambda data, topic=topic: self._on_sync(topic, data),
+                QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                           reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.VOLATILE), raw=True)
+        self.published = 0
+
+    def _on_sync(self, topic, data):
+        try:
+            stamp = stamps.leading_stamp_ns(data)
+        except stamps.StampError:
+            return
+        latest = self.sync_stamps[topic]
+        if latest is None or stamp > latest:
+            self.sync_stamps[topic] = stamp
+
+    def publish_clock(self, log_time_ns):
+        msg = self._clock_cls()
+        msg.clock.sec, msg.clock.nanosec = divmod(int(log_time_ns), 1_000_000_000)
+        self.clock_pub.publish(msg)
+
+    def publish(self, topic, data):
+        for pub in self.publishers_by_topic[topic]:
+            pub.publish(data)
+            self.published += 1
+
+
+def _any_type(node, topic):
+    """The message class of a sync topic: from the graph, else Vector3Stamped (contract)."""
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        for name, types in node.get_topic_names_and_types():
+            if name == topic and types:
+                return message_class(types[0])
+        time.sleep(0.05)
+    from geometry_msgs.msg import Vector3Stamped
+    return Vector3Stamped
+
+
+def wait_for_sync(executor, player, log_time_ns, timeout_s):
+    """Spin until every sync topic delivered a stamp > log_time_ns; SyncTimeout otherwise."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        late = [t for t, s in player.sync_stamps.items() if s is None or s <= log_time_ns]
+        if not late:
+            return
+        if time.monotonic() > deadline:
+            raise SyncTimeout(
+                f'no message stamped after {log_time_ns / 1e9:.3f} s on {", ".join(late)} '
+                f'within {timeout_s} s (is the consumer running?)')
+        executor.spin_once(timeout_sec=0.01)
+
+
+def play(reader, player, executor, args, topics):
+    """Publish the bag once with the recorded timing; returns the last log time played."""
+    start_ns = reader.start_time + int(round(args.start_offset * 1e9))
+    wall_start = time.monotonic_ns()
+    first = None
+    group_time = None
+    for message in reader.messages(topics=topics, start_time=start_ns):
+        if first is None:
+            first = message.log_time
+        if message.log_time != group_time:
+            if group_time is not None and player.sync_stamps:
+                wait_for_sync(executor, player, group_time, args.sync_timeout)
+            group_time = message.log_time
+            due = wall_start + replay_plan.due_offset_ns(message.log_time, first, args.rate)
+            delay = (due - time.monotonic_ns()) / 1e9
+            if delay > 0:
+                time.sleep(delay)
+            if player.clock_pub is not None:
+                player.publish_clock(message.log_time)
+            if not player.sync_stamps:
+                executor.spin_once(timeout_sec=0)
+        player.publish(message.topic, message.data)
+    if group_time is not None and player.sync_stamps:
+        wait_for_sync(executor, player, group_time, args.sync_timeout)
+    return group_time
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog='scripts/replay.sh',
+                                     description='Replay a rosbag2 MCAP bag.')
+    parser.add_argument('bag')
+    parser.add_argument('--rate', type=float, default=1.0,
+                        help='playback rate factor (0: as fast as possible)')
+    parser.add_argument('--as-fast-as-possible', action='store_true')
+    parser.add_argument('--clock', action='store_true', help='publish /clock (log time)')
+    parser.add_argument('--topics', nargs='+', metavar='TOPIC')
+    parser.add_argument('--exclude', nargs='+', metavar='TOPIC', default=[])
+    parser.add_argument('--loop', action='store_true')
+    parser.add_argument('--start-offset', type=float, default=0.0, metavar='S')
+    parser.add_argument('--remap', nargs='+', default=[], metavar='OLD:=NEW')
+    parser.add_argument('--namespace', nargs='+', default=[], metavar='NS')
+    parser.add_argument('--sync', nargs='+', default=[], metavar='TOPIC')
+    parser.add_argument('--sync-timeout', type=float, default=10.0, metavar='S')
+    parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                        help='before playing, wait until every publisher has N subscriptions')
+    parser.add_argument('--wait-timeout', type=float, default=20.0, metavar='S')
+    parser.add_argument('--delay', type=float, default=0.0, metavar='S')
+    return parser
+
+
+def _wait_subscribers(executor, player, count, timeout_s):
+    deadline = time.monotonic() + timeout_s
+    pubs = [p for group in player.publishers_by_topic.values() for p in group]
+    while any(p.get_subscription_count() < count for p in pubs):
+        if time.monotonic() > deadline:
+            short = sorted({p.topic_name for p in pubs if p.get_subscription_count() < count})
+            raise SyncTimeout(f'fewer than {count} subscriber(s) on {", ".join(short)} '
+                              f'after {timeout_s} s')
+        executor.spin_once(timeout_sec=0.05)
+
+
+def prepare(args):
+    """Open the bag and resolve the topic plan; raises BagError/ValueError with a message."""
+    if args.rate < 0:
+        raise ValueError(f'--rate {args.rate} must be >= 0')
+    if args.as_fast_as_possible:
+        args.rate = 0.0
+    remaps = replay_plan.parse_remaps(args.remap)
+    namespaces = [replay_plan.normalise_namespace(ns) for ns in args.namespace]
+    reader = bag_reader.BagReader(args.bag)
+    topics = replay_plan.select_topics(args.bag, reader.topics, args.topics, args.exclude,
+                                       own_clock=args.clock)
+    if not topics:
+        raise ValueError(f'nothing to replay from {args.bag}: no topic selected')
+    if reader.message_count == 0:
+        raise ValueError(f'bag {args.bag} holds no messages')
+    return reader, topics, remaps, namespaces
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = []
+    if '--ros-args' in argv:
+        index = argv.index('--ros-args')
+        argv, ros_args = argv[:index], argv[index:]
+    args = build_parser().parse_args(argv)
+    try:
+        reader, topics, remaps, namespaces = prepare(args)
+    except (bag_reader.BagError, ValueError) as exc:
+        print(f'replay: error: {exc}', file=sys.stderr)
+        return 2
+    if reader.status != 'complete':
+        rec = reader.recovery
+        print(f'replay: warning: {args.bag} is truncated; replaying the '
+              f'{reader.message_count} messages recovered from {rec["readable_bytes"]} of '
+              f'{rec["file_bytes"]} bytes', file=sys.stderr)
+    rclpy.init(args=['rlv_replay'] + ros_args)
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor()
+    player = None
+    code = 0
+    try:
+        player = Player(reader, topics, remaps, namespaces, args.clock, args.sync)
+        executor.add_node(player)
+        if args.wait_for_subscribers:
+            _wait_subscribers(executor, player, args.wait_for_subscribers, args.wait_timeout)
+        if args.delay > 0:
+            time.sleep(args.delay)
+        while True:
+            play(reader, player, executor, args, topics)
+            if not args.loop:
+                break
+        # Reliable publishers: let the subscribers take the tail before the node goes.
+        for group in player.publishers_by_topic.values():
+            for pub in group:
+                pub.wait_for_all_acked(Duration(seconds=2.0))
+        print(f'replay: published {player.published} messages from {args.bag}', flush=True)
+    except SyncTimeout as exc:
+        print(f'replay: error: {exc}', file=sys.stderr)
+        code = 4
+    except bag_reader.BagError as exc:
+        print(f'replay: error: {exc}', file=sys.stderr)
+        code = 2
+    except KeyboardInterrupt:
+        code = 1
+    finally:
+        if player is not None:
+            executor.remove_node(player)
+            player.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,6 @@
+#!/usr/bin/env bash
+# Recorder throughput (msg/s, MB/s) and the bag size of a 500 s flight.
+# Usage: scripts/benchmark_recorder.sh --help
+source "$(dirname "$0")/env.sh"
+rlv_ensure_setup
+exec python -m rlv_recorder.benchmark "$@"

@@ -1,0 +1,6 @@
+#!/usr/bin/env bash
+# SESO vs STESO on identical recorded inputs; writes DIR/report.md with figures.
+# Usage: scripts/compare_observers.sh --help
+source "$(dirname "$0")/env.sh"
+rlv_ensure_setup
+exec python -m rlv_recorder.compare_observers "$@"
