@@ -26,7 +26,8 @@ def main(argv=None):
         args = parser.parse_args(sys.argv[1:] if argv is None else argv)
         rows = check_param_file(args.params_file, args.observer)
     except (GainCheckError, ParamFileError, ValueError, TypeError) as err:
-        print(f'check_gains: error: {err}', file=sys.stderr)
+        # One line: YAML parser messages span several lines.
+        print(f'check_gains: error: {" ".join(str(err).split())}', file=sys.stderr)
         return 2
     print(format_table(rows))
     passed = all_passed(rows)
