@@ -26,6 +26,11 @@ setup(
     entry_points={
         'console_scripts': [
             # ENTRY_POINTS (rlv_bringup)
+            'run_sim = rlv_bringup.launcher:main',
+            'monitor_node = rlv_bringup.monitor_node:main',
+            'composed = rlv_bringup.composed:main',
+            'benchmark_graph = rlv_bringup.benchmark_graph:main',
+            'ring_benchmark = rlv_bringup.ring_benchmark:main',
         ],
     },
 )

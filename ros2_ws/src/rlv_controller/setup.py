@@ -26,6 +26,8 @@ setup(
     entry_points={
         'console_scripts': [
             # ENTRY_POINTS (rlv_controller)
+            'outer_controller_node = rlv_controller.outer_controller_node:main',
+            'inner_controller_node = rlv_controller.inner_controller_node:main',
         ],
     },
 )

@@ -26,6 +26,7 @@ setup(
     entry_points={
         'console_scripts': [
             # ENTRY_POINTS (rlv_dynamics)
+            'plant_node = rlv_dynamics.plant_node:main',
         ],
     },
 )

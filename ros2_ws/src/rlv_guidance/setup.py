@@ -26,6 +26,7 @@ setup(
     entry_points={
         'console_scripts': [
             # ENTRY_POINTS (rlv_guidance)
+            'guidance_node = rlv_guidance.guidance_node:main',
         ],
     },
 )

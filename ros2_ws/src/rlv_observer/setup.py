@@ -26,6 +26,8 @@ setup(
     entry_points={
         'console_scripts': [
             # ENTRY_POINTS (rlv_observer)
+            'seso_node = rlv_observer.observer_node:seso_main',
+            'steso_node = rlv_observer.observer_node:steso_main',
         ],
     },
 )

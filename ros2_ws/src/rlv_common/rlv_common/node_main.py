@@ -11,9 +11,11 @@ Invalid parameters raise `ParameterValueError` from the constructor: exit code 2
 """
 import math
 import sys
+import time
 
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -27,6 +29,7 @@ EXIT_STALLED = 3
 EXIT_NON_FINITE = 4
 
 SPIN_TIMEOUT = 0.05  # s: bounds the reaction time to finish()/fail() and to shutdown
+FLUSH_TIMEOUT = 2.0  # s: the most a finishing node waits for its last messages' acks
 
 
 class ParameterValueError(ValueError):
@@ -122,9 +125,24 @@ def spin_nodes(nodes, executor_kind='events', spin_timeout=SPIN_TIMEOUT):
             executor.spin_once(timeout_sec=spin_timeout)
             if any(node.exit_code for node in nodes):
                 break
+        if rclpy.ok():
+            flush_publishers(nodes)
     finally:
         executor.shutdown(timeout_sec=1.0)
     return max((node.exit_code for node in nodes), default=EXIT_OK)
+
+
+def flush_publishers(nodes, timeout=FLUSH_TIMEOUT):
+    """Wait until every subscriber acknowledged what the nodes published (reliable QoS).
+
+    A node that ends right after its last step must not take its last messages with it:
+    destroying a writer drops the samples that are still in flight.
+    """
+    deadline = time.monotonic() + timeout
+    for node in nodes:
+        for publisher in list(node.publishers):
+            remaining = max(deadline - time.monotonic(), 0.0)
+            publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
 
 
 def main(node_class, args=None, executor_kind='events'):

@@ -1,0 +1,73 @@
+"""Composed mode (``run_sim.sh --composed``): every node class of the graph in ONE process.
+
+The same node classes as the separate processes (plant, guidance, the two observers, the two
+controllers, the monitor), each with its own node name and parameter block, spun together by
+one ``rclpy.experimental.EventsExecutor``. Messages still go through rclpy publishers and
+subscriptions (intra-process over the RMW), so the results are the same as with separate
+processes; only the process boundaries and their context switches are gone.
+
+Usage::
+
+    python -m rlv_bringup.composed [--observer seso|steso] --ros-args --params-file FILE
+"""
+import argparse
+import sys
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+
+from rlv_common import topics
+from rlv_common.node_main import EXIT_BAD_PARAMETER, ParameterValueError, spin_nodes
+
+
+def build_nodes(observer):
+    """The graph's nodes, plant first (it starts the flight once the others exist)."""
+    from rlv_bringup.monitor_node import MonitorNode
+    from rlv_controller.inner_controller_node import InnerControllerNode
+    from rlv_controller.outer_controller_node import OuterControllerNode
+    from rlv_dynamics.plant_node import PlantNode
+    from rlv_guidance.guidance_node import GuidanceNode
+    from rlv_observer.observer_node import ObserverNode
+    nodes = []
+    try:
+        nodes.append(PlantNode())
+        nodes.append(GuidanceNode())
+        nodes.append(ObserverNode(observer, topics.OUTER_OBSERVER, loop='outer'))
+        nodes.append(ObserverNode(observer, topics.INNER_OBSERVER, loop='inner'))
+        nodes.append(OuterControllerNode())
+        nodes.append(InnerControllerNode())
+        nodes.append(MonitorNode())
+    except Exception:
+        for node in nodes:
+            node.destroy_node()
+        raise
+    return nodes
+
+
+def main(argv=None):
+    argv = list(sys.argv if argv is None else argv)
+    ros_index = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
+    parser = argparse.ArgumentParser(description='all graph nodes in one process')
+    parser.add_argument('--observer', choices=('seso', 'steso'), default='seso')
+    args = parser.parse_args(argv[1:ros_index])
+    rclpy.init(args=argv)
+    nodes = []
+    code = 0
+    try:
+        nodes = build_nodes(args.observer)
+        code = spin_nodes(nodes, 'events')
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = max((node.exit_code for node in nodes), default=0)
+    except (ParameterValueError, ParameterException) as err:
+        print(f'ERROR: invalid parameter: {err}', file=sys.stderr, flush=True)
+        code = EXIT_BAD_PARAMETER
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(code)
+
+
+if __name__ == '__main__':
+    main()

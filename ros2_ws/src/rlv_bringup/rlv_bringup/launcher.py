@@ -1,0 +1,509 @@
+"""``scripts/run_sim.sh``: run the flight on the ROS 2 node graph, one process per node.
+
+Usage::
+
+    scripts/run_sim.sh [--observer seso|steso] [--controller proposed|compared]
+        [--scenario proposed|steso|compared] [--gains paper|theory]
+        [--mode lockstep|realtime] [--duration S] [--params FILE] [--record BAG_DIR]
+        [--no-record] [--summary FILE.json] [--timeseries FILE.csv] [--composed]
+        [--run-dir DIR] [--quiet]
+
+What it does (docs/node-graph.md): resolves the scenario exactly as the reference loop does
+(`rlv_bringup.core.scenarios.resolve`), writes the effective ROS 2 parameter file into the
+run directory (default ``runs/<timestamp>/``), starts the recorder (when
+``rlv_recorder.recorder_node`` imports: every run is recorded unless ``--no-record``), then
+every node as its own process (``python -m <module> --ros-args -r __node:=<name>
+--params-file <file>``) in a process group of its own, shows progress (simulated time,
+real-time factor), waits for the end of the flight, lets every node exit on its own (or
+stops it: SIGINT -> SIGTERM -> SIGKILL) and writes the summary JSON of the reference loop's
+schema from the rows the monitor node collected, plus the node graph's speed and, in
+real-time mode, the state-to-torque latency and the missed/late steps.
+
+SIGINT / SIGTERM stop every process within 5 s and leave none behind. A node that dies or
+reports a fault ends the run with its message (naming the missing topic) and exit code 1.
+
+Exit status: 0 flight complete; 1 a node failed, the graph stalled or the run diverged;
+2 bad input (nothing was started); 130 / 143 interrupted by SIGINT / SIGTERM.
+"""
+import argparse
+import datetime
+import importlib.util
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import yaml
+
+from rlv_bringup.core import scenarios
+from rlv_common import topics
+from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
+
+EXIT_OK = 0
+EXIT_RUN_FAILED = 1
+EXIT_BAD_INPUT = 2
+PROGRESS_TAG = 'RLV_PROGRESS'
+RECORDER_MODULE = 'rlv_recorder.recorder_node'
+RECORDER_READY_TIMEOUT = 30.0  # s
+END_GRACE = 10.0  # s for the other nodes to finish after the plant's last step
+STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
+
+
+def node_specs(observer, mode):
+    """``[(node_name, module, extra_argv, ros_params)]`` of the control graph + monitor."""
+    observer_module = 'rlv_observer.observer_node'
+    return [
+        (topics.PLANT, 'rlv_dynamics.plant_node', [], {}),
+        (topics.GUIDANCE, 'rlv_guidance.guidance_node', [], {}),
+        (topics.OUTER_OBSERVER, observer_module, [observer], {'loop': 'outer'}),
+        (topics.INNER_OBSERVER, observer_module, [observer], {'loop': 'inner'}),
+        (topics.OUTER_CONTROLLER, 'rlv_controller.outer_controller_node', [], {}),
+        (topics.INNER_CONTROLLER, 'rlv_controller.inner_controller_node', [], {}),
+        (topics.MONITOR, 'rlv_bringup.monitor_node', [], {}),
+    ]
+
+
+def recorder_available():
+    """True when engineer E's recorder node is installed (``rlv_recorder.recorder_node``)."""
+    try:
+        return importlib.util.find_spec(RECORDER_MODULE) is not None
+    except ImportError:
+        return False
+
+
+def _unflatten(flat):
+    nested = {}
+    for key, value in flat.items():
+        parts = key.split('.')
+        target = nested
+        for part in parts[:-1]:
+            target = target.setdefault(part, {})
+        target[parts[-1]] = value
+    return nested
+
+
+def write_params_file(path, spec, graph_params, node_extra):
+    """Write the effective ROS 2 parameter file of a run.
+
+    ``/**`` holds the shared keys (dt, use_sim_time) and the graph's (mode, duration,
+    timeouts); each node's block is its block of the resolved scenario (with the law set
+    by ``--controller``), exactly what the reference loop receives.
+    """
+    from rlv_common.core.params import WILDCARD
+    shared = dict(spec.params.get(WILDCARD, {}))
+    shared.update(graph_params)
+    document = {WILDCARD: {'ros__parameters': _unflatten(shared)}}
+    for name, block in spec.params.items():
+        if name == WILDCARD:
+            continue
+        own = {key: value for key, value in block.items() if key not in shared}
+        own.update(node_extra.get(name, {}))
+        document[name] = {'ros__parameters': _unflatten(own)}
+    for name, extra in node_extra.items():
+        document.setdefault(name, {'ros__parameters': _unflatten(extra)})
+    with open(path, 'w', encoding='utf-8') as stream:
+        yaml.safe_dump(document, stream, sort_keys=False)
+    return path
+
+
+def _ros_scalar(value):
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ','.join(_ros_scalar(item) for item in value) + ']'
+    return str(value)
+
+
+def node_argv(module, node_name, params_file, extra=(), params=None):
+    """``python -m module [extra] --ros-args -r __node:=name --params-file f -p k:=v``."""
+    argv = [sys.executable, '-m', module, *extra, '--ros-args', '-r', f'__node:={node_name}',
+            '--params-file', params_file]
+    for key, value in (params or {}).items():
+        argv += ['-p', f'{key}:={_ros_scalar(value)}']
+    return argv
+
+
+class _ProgressReader(threading.Thread):
+    """Reads a child's stdout: keeps the latest RLV_PROGRESS, copies other lines to a log."""
+
+    def __init__(self, stream, log_path):
+        super().__init__(daemon=True)
+        self.stream = stream
+        self.log_path = log_path
+        self.latest = None
+
+    def run(self):
+        with open(self.log_path, 'ab') as log:
+            for raw in iter(self.stream.readline, b''):
+                line = raw.decode(errors='replace')
+                if line.startswith(PROGRESS_TAG):
+                    parts = line.split()
+                    self.latest = (int(parts[1]), int(parts[2]), float(parts[3]))
+                else:
+                    log.write(raw)
+                    log.flush()
+
+
+class Interrupted(Exception):
+    """SIGINT or SIGTERM reached the launcher."""
+
+    def __init__(self, signum):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class GraphRun:
+    """One run of the node graph: processes, progress, faults, outputs."""
+
+    def __init__(self, args, spec):
+        self.args = args
+        self.spec = spec
+        self.run_dir = os.path.abspath(args.run_dir or default_run_dir())
+        self.log_dir = os.path.join(self.run_dir, 'logs')
+        os.makedirs(self.log_dir, exist_ok=True)
+        self.procs = []
+        self.progress = None
+        self.failure = None
+        self.wall = None
+        self.total_wall = None
+        self._interrupt = None
+        self._shm_before = shm_snapshot()
+
+    # -- signals ----------------------------------------------------------------------------
+    def install_signal_handlers(self):
+        def handler(signum, _frame):
+            self._interrupt = signum
+        signal.signal(signal.SIGINT, handler)
+        signal.signal(signal.SIGTERM, handler)
+
+    def _check_interrupt(self):
+        if self._interrupt is not None:
+            raise Interrupted(self._interrupt)
+
+    # -- processes --------------------------------------------------------------------------
+    def _start(self, name, argv, capture_progress=False):
+        log_path = os.path.join(self.log_dir, f'{name}.log')
+        with open(log_path, 'wb') as log:
+            stdout = subprocess.PIPE if capture_progress else log
+            proc = ManagedProcess(name, argv, stdout=stdout, stderr=log)
+        if capture_progress:
+            self.progress = _ProgressReader(proc.popen.stdout, log_path)
+            self.progress.start()
+        self.procs.append(proc)
+        return proc
+
+    def _error_lines(self, proc, count=3):
+        path = os.path.join(self.log_dir, f'{proc.name}.log')
+        try:
+            with open(path, encoding='utf-8', errors='replace') as stream:
+                lines = [line.strip() for line in stream if 'ERROR' in line or 'rror' in line]
+        except OSError:
+            return ''
+        return ' | '.join(lines[-count:])
+
+    def start_recorder(self, bag_dir):
+        ready = os.path.join(self.run_dir, 'recorder.ready')
+        log_time = 'sim' if self.args.mode == 'lockstep' else 'wall'
+        argv = [sys.executable, '-m', RECORDER_MODULE, bag_dir, '--ready-file', ready,
+                '--log-time', log_time, '--ros-args', '-r', f'__node:={topics.RECORDER}']
+        proc = self._start(topics.RECORDER, argv)
+        deadline = time.monotonic() + RECORDER_READY_TIMEOUT
+        while not os.path.exists(ready):
+            self._check_interrupt()
+            if proc.poll() is not None:
+                raise RuntimeError(f'the recorder exited with code {proc.returncode} before '
+                                   f'it was ready: {self._error_lines(proc)}')
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'the recorder was not ready after '
+                                   f'{RECORDER_READY_TIMEOUT:g} s')
+            time.sleep(0.05)
+        return proc
+
+    def start_graph(self, params_file):
+        if self.args.composed:
+            argv = [sys.executable, '-m', 'rlv_bringup.composed', '--observer',
+                    self.spec.observer, '--ros-args', '--params-file', params_file]
+            self._start('composed', argv, capture_progress=True)
+            return
+        for name, module, extra, params in node_specs(self.spec.observer, self.args.mode):
+            self._start(name, node_argv(module, name, params_file, extra, params),
+                        capture_progress=(name == topics.MONITOR))
+
+    # -- the run ----------------------------------------------------------------------------
+    def wait(self):
+        """Wait for the end of the flight; sets `failure` when a node failed."""
+        t0 = time.perf_counter()
+        last_print = 0.0
+        plant_done_at = None
+        graph = [proc for proc in self.procs if proc.name != topics.RECORDER]
+        while True:
+            self._check_interrupt()
+            time.sleep(0.05)
+            for proc in self.procs:
+                code = proc.poll()
+                if code not in (None, 0):
+                    self.failure = self._describe_failure(proc, code)
+                    return
+                if code == 0 and proc.name == topics.RECORDER:
+                    self.failure = 'the recorder exited before the end of the flight'
+                    return
+            if all(proc.poll() == 0 for proc in graph):
+                break
+            plant = graph[0]
+            if plant.poll() == 0 and plant_done_at is None:
+                plant_done_at = time.monotonic()
+            if plant_done_at is not None and time.monotonic() - plant_done_at > END_GRACE:
+                break  # real time: some reactive node waits for a step that never comes
+            now = time.perf_counter() - t0
+            if not self.args.quiet and now - last_print >= 2.0:
+                last_print = now
+                self._print_progress()
+        self.total_wall = time.perf_counter() - t0
+        # The flight's wall time: from the first row to the last (start-up excluded), as the
+        # reference loop's wall time excludes building the loop.
+        latest = self.progress.latest if self.progress is not None else None
+        if self.progress is not None:
+            self.progress.join(timeout=2.0)
+            latest = self.progress.latest or latest
+        self.wall = latest[2] if latest and latest[2] > 0 else self.total_wall
+        if not self.args.quiet:
+            self._print_progress()
+
+    def _print_progress(self):
+        if self.progress is None or self.progress.latest is None:
+            print('run_sim: waiting for the graph to start ...', file=sys.stderr, flush=True)
+            return
+        rows, steps, wall = self.progress.latest
+        t_sim = rows * self.spec.dt
+        rtf = t_sim / wall if wall > 0 else math.inf
+        print(f'run_sim: t = {t_sim:8.2f} s / {steps * self.spec.dt:g} s '
+              f'({100.0 * rows / steps:5.1f} %)  wall {wall:7.1f} s  RTF {rtf:6.2f}x',
+              file=sys.stderr, flush=True)
+
+    def _describe_failure(self, proc, code):
+        how = f'was killed by {signal.Signals(-code).name}' if code < 0 else \
+            f'exited with code {code}'
+        published = topics.published_by(proc.name)
+        if proc.name == 'composed':
+            published = ()
+        message = f'node {proc.name} {how}'
+        if published:
+            message += f'; its topics are missing: {", ".join(published)}'
+        detail = self._error_lines(proc)
+        if detail:
+            message += f'; it reported: {detail}'
+        return message
+
+    def stop(self):
+        killed = stop_all(self.procs, STOP_GRACE)
+        if killed:
+            clean_zombie_shm(self._shm_before)
+        return killed
+
+
+def default_run_dir():
+    """``runs/<timestamp>`` under the repository (RLV_ROOT) or the current directory."""
+    root = os.environ.get('RLV_ROOT', os.getcwd())
+    stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+    return os.path.join(root, 'runs', f'{stamp}-{os.getpid()}')
+
+
+def load_rows(path):
+    """The monitor's rows as a `TimeSeries` (STANDARD_COLUMNS)."""
+    from rlv_bringup.core import timeseries as tsc
+    rows = np.load(path)
+    series = tsc.TimeSeries(capacity=max(len(rows), 1))
+    for row in rows:
+        series.append_array(row)
+    return series
+
+
+def check_divergence(series):
+    """Status of a complete run as the reference loop decides it (its per-row check).
+
+    Returns ``(status, message, rows_kept)``: the reference stops after the first row that
+    fails `ClosedLoop.check` (the row itself is kept), so the node graph's series is cut the
+    same way.
+    """
+    from rlv_bringup.core import closed_loop
+    checker = closed_loop.ClosedLoop.__new__(closed_loop.ClosedLoop)
+    checker._bound = math.radians(closed_loop.DIVERGENCE_BOUND_DEG)
+    data = series.to_array()
+    for index, row in enumerate(data):
+        try:
+            checker.check(row)
+        except closed_loop.DivergenceError as err:
+            return 'diverged', str(err), index + 1
+    return 'ok', '', len(data)
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='run_sim.sh', description='Run the RLV re-entry flight on the ROS 2 node graph '
+        '(one process per node, lockstep on simulated time or real time at 1/dt).')
+    parser.add_argument('--scenario', default=scenarios.DEFAULT_SCENARIO,
+                        help='proposed | steso | compared (default %(default)s)')
+    parser.add_argument('--observer', default=None, help='override: seso | steso')
+    parser.add_argument('--controller', default=None, help='override: proposed | compared')
+    parser.add_argument('--gains', default=None, help='paper | theory (default paper)')
+    parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
+    parser.add_argument('--duration', type=float, default=None,
+                        help='simulated time [s] (default %g)' % scenarios.DEFAULT_DURATION_S)
+    parser.add_argument('--params', default=None, help='ROS 2 parameter file')
+    parser.add_argument('--record', default=None, metavar='BAG_DIR',
+                        help='record every topic into this rosbag2 directory')
+    parser.add_argument('--no-record', action='store_true', help='do not record')
+    parser.add_argument('--summary', default=None, help='summary JSON (default in run dir)')
+    parser.add_argument('--timeseries', default=None, help='per-step CSV')
+    parser.add_argument('--composed', action='store_true',
+                        help='all nodes in one process (EventsExecutor)')
+    parser.add_argument('--run-dir', default=None, help='logs, parameters, default outputs')
+    parser.add_argument('--stall-timeout', type=float, default=10.0,
+                        help='lockstep: seconds without progress before the run fails')
+    parser.add_argument('--startup-timeout', type=float, default=60.0,
+                        help='seconds for every node to come up')
+    parser.add_argument('--quiet', action='store_true', help='no progress lines')
+    return parser
+
+
+def _error(message):
+    print(f'run_sim: error: {message}', file=sys.stderr, flush=True)
+
+
+def resolve_recording(args, run_dir):
+    """Bag directory to record into, or None; raises ValueError when --record is impossible."""
+    if args.record and args.no_record:
+        raise ValueError('--record and --no-record exclude each other')
+    available = recorder_available()
+    if args.record:
+        if not available:
+            raise ValueError(f'--record needs the recorder node ({RECORDER_MODULE}), which '
+                             'is not installed')
+        return os.path.abspath(args.record)
+    if args.no_record or not available:
+        return None
+    return os.path.join(run_dir, 'bag')
+
+
+def main(argv=None):
+    """Entry point; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        spec = scenarios.resolve(args.scenario, args.gains, args.observer, args.controller,
+                                 args.params, args.duration)
+        if not (args.stall_timeout > 0 and args.startup_timeout > 0):
+            raise ValueError('--stall-timeout and --startup-timeout must be > 0')
+    except (ValueError, OSError) as err:
+        _error(str(err))
+        return EXIT_BAD_INPUT
+    run = GraphRun(args, spec)
+    try:
+        bag_dir = resolve_recording(args, run.run_dir)
+    except ValueError as err:
+        _error(str(err))
+        return EXIT_BAD_INPUT
+    run.install_signal_handlers()
+    return execute(run, bag_dir)
+
+
+def execute(run, bag_dir):
+    """Start, wait, stop and report one run; returns the exit status."""
+    args, spec = run.args, run.spec
+    rows_path = os.path.join(run.run_dir, 'rows.npy')
+    latency_path = os.path.join(run.run_dir, 'latency.json')
+    expected = [name for name in topics.CONTROL_NODES[1:]] + [topics.MONITOR]
+    if bag_dir:
+        expected.append(topics.RECORDER)
+    graph_params = {'mode': args.mode, 'duration': spec.duration_s,
+                    'stall_timeout': args.stall_timeout}
+    node_extra = {
+        topics.PLANT: {'expected_nodes': expected, 'latency_report': latency_path,
+                       'startup_timeout': args.startup_timeout},
+        topics.MONITOR: {'output': rows_path},
+    }
+    params_file = write_params_file(os.path.join(run.run_dir, 'params.yaml'), spec,
+                                    graph_params, node_extra)
+    code = EXIT_OK
+    try:
+        if bag_dir:
+            run.start_recorder(bag_dir)
+        run.start_graph(params_file)
+        run.wait()
+    except Interrupted as err:
+        run.stop()
+        _error(f'interrupted by {err}; every process was stopped')
+        return 128 + err.signum
+    except RuntimeError as err:
+        run.failure = str(err)
+    finally:
+        run.stop()
+    if run.failure:
+        _error(run.failure)
+        code = EXIT_RUN_FAILED
+    return report(run, rows_path, latency_path, bag_dir, code)
+
+
+def report(run, rows_path, latency_path, bag_dir, code):
+    """Write the summary (and CSV) from the monitor's rows; returns the exit status."""
+    from rlv_bringup.core import summary as summary_mod
+    args, spec = run.args, run.spec
+    if not os.path.exists(rows_path):
+        _error('the monitor wrote no rows; no summary')
+        return code or EXIT_RUN_FAILED
+    series = load_rows(rows_path)
+    status, message, keep = check_divergence(series)
+    if code != EXIT_OK:
+        status, message = 'error', run.failure
+    elif status != 'ok':
+        code = EXIT_RUN_FAILED
+    if keep < len(series):
+        series = _truncate(series, keep)
+    wall = run.wall if run.wall is not None else float('nan')
+    summary = summary_mod.summarize(series, spec.as_dict(), wall, status=status,
+                                    message=message or None)
+    steps = len(series)
+    summary['node_graph'] = {
+        'mode': args.mode, 'composed': bool(args.composed),
+        'processes': 1 if args.composed else len(node_specs(spec.observer, args.mode)),
+        'recorded_to': bag_dir, 'run_dir': run.run_dir, 'steps': steps,
+        'steps_per_s': steps / wall if wall and wall > 0 else None,
+        'wall_with_startup_s': run.total_wall,
+    }
+    if args.mode == 'realtime' and os.path.exists(latency_path):
+        with open(latency_path, encoding='utf-8') as stream:
+            summary['realtime'] = json.load(stream)
+    summary_path = args.summary or os.path.join(run.run_dir, 'summary.json')
+    for path in (summary_path, args.timeseries):
+        if path and os.path.dirname(os.path.abspath(path)):
+            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    summary_mod.write_summary(summary_mod.json_safe(summary), summary_path)
+    if args.timeseries:
+        series.to_csv(args.timeseries)
+    if not args.quiet:
+        print(f'run_sim: {status}: {steps} steps in {wall:.2f} s wall; summary {summary_path}',
+              file=sys.stderr)
+        if 'realtime' in summary:
+            latency = summary['realtime']['latency']
+            print(f"run_sim: state-to-torque latency median {latency['median_ms']} ms, "
+                  f"p99 {latency['p99_ms']} ms, max {latency['max_ms']} ms; missed "
+                  f"{summary['realtime']['missed_count']}, late "
+                  f"{summary['realtime']['late_count']} steps", file=sys.stderr)
+    return code
+
+
+def _truncate(series, rows):
+    from rlv_bringup.core import timeseries as tsc
+    data = series.to_array()[:rows]
+    out = tsc.TimeSeries(series.columns, capacity=max(rows, 1))
+    for row in data:
+        out.append_array(row)
+    return out
+
+
+if __name__ == '__main__':
+    sys.exit(main())

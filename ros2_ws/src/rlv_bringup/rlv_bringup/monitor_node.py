@@ -1,0 +1,201 @@
+"""Monitor node (``rlv_monitor``): fills the run's `TimeSeries` from the topics.
+
+It subscribes to every topic a row of `rlv_bringup.core.timeseries.STANDARD_COLUMNS` needs,
+writes each message's floats into row k (k from the header stamp) of a pre-allocated array,
+and saves the rows (``output`` .npy, column order of STANDARD_COLUMNS) when the last step is
+complete, or, in real time or when stopped early, the rows received so far (an incomplete
+step keeps NaN where its message is missing). Progress lines ``RLV_PROGRESS <rows> <steps>``
+on stdout let the launcher show simulated time and the real-time factor.
+
+The row is exactly the reference loop's row (``closed_loop.ClosedLoop._row``): the same
+floats in the same columns, so the node graph can be compared with the reference at 1e-9.
+"""
+import math
+import os
+import sys
+import time
+
+import numpy as np
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
+
+from rlv_bringup.core import timeseries as tsc
+from rlv_common import topics
+from rlv_common.core.timebase import dt_to_ns, NS_PER_S
+from rlv_common.lockstep import LOCKSTEP, MODES, Watchdog
+from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
+from rlv_common.node_main import ParameterValueError
+from rlv_common.qos import DATA_QOS
+
+# topic -> the three STANDARD_COLUMNS its vector fills.
+VECTOR_COLUMNS = {
+    topics.ATTITUDE: tsc.ATTITUDE_COLUMNS,
+    topics.ANGULAR_VELOCITY: tsc.RATE_COLUMNS,
+    topics.ATTITUDE_COMMAND: tsc.COMMAND_COLUMNS,
+    topics.ATTITUDE_COMMAND_RATE: tsc.COMMAND_RATE_COLUMNS,
+    topics.RATE_COMMAND: tsc.RATE_COMMAND_COLUMNS,
+    topics.RATE_COMMAND_RATE: tsc.RATE_COMMAND_RATE_COLUMNS,
+    topics.TORQUE_COMMAND: tsc.TORQUE_COLUMNS,
+    topics.TORQUE_DEMAND: tsc.TORQUE_DEMAND_COLUMNS,
+    topics.OUTER_ESTIMATE: tsc.OUTER_ESTIMATE_COLUMNS,
+    topics.OUTER_TRUTH: tsc.OUTER_TRUTH_COLUMNS,
+    topics.INNER_ESTIMATE: tsc.INNER_ESTIMATE_COLUMNS,
+    topics.INNER_TRUTH: tsc.INNER_TRUTH_COLUMNS,
+    topics.EULER_ANGLES: tsc.EULER_COLUMNS,
+    topics.FLIGHT_CONDITION: tsc.FLIGHT_CONDITION_COLUMNS,
+    topics.FLIGHT_PATH: tsc.FLIGHT_PATH_COLUMNS,
+}
+# The unsaturated torque is a diagnostic the controller may not provide (NaN allowed).
+NAN_ALLOWED = (topics.TORQUE_DEMAND,)
+PROGRESS_TAG = 'RLV_PROGRESS'
+
+
+class MonitorNode(GraphNode):
+    """Collects the time series of a node-graph run; see the module docstring."""
+
+    def __init__(self, node_name=topics.MONITOR, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.dt = self.declare_number('dt', 0.01, 'flight-software step [s]', positive=True)
+        try:
+            self.dt_ns = dt_to_ns(self.dt)
+        except ValueError as err:
+            raise ParameterValueError(f'{self.get_name()}: parameter dt: {err}') from None
+        self.mode = self.declare_choice('mode', LOCKSTEP, MODES, 'time mode')
+        duration = self.declare_number('duration', 500.0, 'simulated flight time [s]',
+                                       positive=True)
+        self.steps = int(round(duration / self.dt))
+        self.output = self.declare('output', '', 'write the rows here (.npy)')
+        self.progress_period = self.declare_number(
+            'progress_period', 2.0, 'wall seconds between progress lines', positive=True)
+        self.stall_timeout = self.declare_number(
+            'stall_timeout', 10.0, 'lockstep: wall time without a new complete row [s]',
+            positive=True)
+        columns = tsc.STANDARD_COLUMNS
+        self.rows = np.full((self.steps, len(columns)), np.nan)
+        self.rows[:, columns.index('t')] = np.arange(self.steps) * self.dt
+        # One bit per input topic: a row is complete when every bit is set (duplicates of
+        # one topic can never stand in for another).
+        self._masks = np.zeros(self.steps, dtype=np.int64)
+        self._full = (1 << (len(VECTOR_COLUMNS) + 1)) - 1
+        self.complete = 0          # rows 0 .. complete-1 are complete
+        self.rejected = 0
+        self.saved = False
+        index = {name: i for i, name in enumerate(columns)}
+        for bit, (topic, names) in enumerate(VECTOR_COLUMNS.items()):
+            first = index[names[0]]
+            self.create_subscription(Vector3Stamped, topic, self._vector_callback(
+                topic, first, 1 << bit, topic in NAN_ALLOWED), DATA_QOS)
+        self._odometry_bit = 1 << len(VECTOR_COLUMNS)
+        self._pos = index[tsc.POSITION_COLUMNS[0]]
+        self._vel = index[tsc.VELOCITY_COLUMNS[0]]
+        self.create_subscription(Odometry, topics.ODOMETRY, self._on_odometry, DATA_QOS)
+        self._watchdog = Watchdog(self.stall_timeout)
+        self._started = False
+        self._t0 = None
+        self.create_wall_timer(self.progress_period, self._progress)
+        self.create_wall_timer(0.25, self._check_progress)
+
+    def _vector_callback(self, topic, first, bit, nan_allowed):
+        rows, dt_ns = self.rows, self.dt_ns
+        isfinite = math.isfinite
+
+        def on_vector(msg):
+            stamp = msg.header.stamp
+            step, remainder = divmod(stamp.sec * NS_PER_S + stamp.nanosec, dt_ns)
+            vector = msg.vector
+            x, y, z = vector.x, vector.y, vector.z
+            if remainder or not (nan_allowed or (isfinite(x) and isfinite(y)
+                                                 and isfinite(z))):
+                self._reject(topic, step, (x, y, z))
+                return
+            if step >= self.steps:
+                return  # the pipelined value of the step after the last one
+            row = rows[step]
+            row[first] = x
+            row[first + 1] = y
+            row[first + 2] = z
+            self._count(step, bit)
+        return on_vector
+
+    def _on_odometry(self, msg):
+        stamp = msg.header.stamp
+        step, remainder = divmod(stamp.sec * NS_PER_S + stamp.nanosec, self.dt_ns)
+        position = msg.pose.pose.position
+        velocity = msg.twist.twist.linear
+        values = (position.x, position.y, position.z, velocity.x, velocity.y, velocity.z)
+        if remainder or not all(math.isfinite(value) for value in values):
+            self._reject(topics.ODOMETRY, step, values)
+            return
+        if step >= self.steps:
+            return
+        row = self.rows[step]
+        row[self._pos:self._pos + 3] = values[:3]
+        row[self._vel:self._vel + 3] = values[3:]
+        self._count(step, self._odometry_bit)
+
+    def _count(self, step, bit):
+        if not self._started:
+            self._started = True
+            self._t0 = time.perf_counter()
+        masks, full = self._masks, self._full
+        masks[step] |= bit
+        if step != self.complete or masks[step] != full:
+            return
+        while self.complete < self.steps and masks[self.complete] == full:
+            self.complete += 1
+        self._watchdog.kick()
+        if self.complete >= self.steps:
+            self.save()
+            self._progress()
+            self.finish(f'all {self.steps} rows complete')
+
+    def _reject(self, topic, step, values):
+        self.rejected += 1
+        message = f'rejected {topic} at step {step}: {values} is not finite or off the grid'
+        if self.mode == LOCKSTEP:
+            self.fail(message, EXIT_NON_FINITE)
+        elif self.rejected <= 10:
+            self.get_logger().error(message)
+
+    def _progress(self):
+        if self._started:
+            wall = time.perf_counter() - self._t0
+            print(f'{PROGRESS_TAG} {self.complete} {self.steps} {wall:.3f}', flush=True)
+
+    def _check_progress(self):
+        if self.mode == LOCKSTEP and self._started and not self.done \
+                and self._watchdog.expired():
+            missing = [topic for topic, names in VECTOR_COLUMNS.items()
+                       if self.complete < self.steps
+                       and math.isnan(self.rows[self.complete, tsc.STANDARD_COLUMNS.index(
+                           names[0])]) and topic not in NAN_ALLOWED]
+            self.fail(f'no complete row for {self.stall_timeout:g} s at step {self.complete}: '
+                      f'missing {", ".join(missing) or "odometry"}', EXIT_STALLED)
+
+    def received_rows(self):
+        """Rows up to the last step that received anything (NaN where messages are missing)."""
+        received = np.nonzero(self._masks)[0]
+        last = int(received[-1]) + 1 if received.size else 0
+        return self.rows[:max(last, self.complete)]
+
+    def save(self):
+        """Write the rows (once) to ``output``."""
+        if self.saved or not self.output:
+            return
+        self.saved = True
+        directory = os.path.dirname(self.output)
+        if directory:
+            os.makedirs(directory, exist_ok=True)
+        np.save(self.output, self.received_rows())
+
+    def destroy_node(self):
+        self.save()  # stopped early (SIGINT, fault, real time): keep what was received
+        return super().destroy_node()
+
+
+def main(args=None):
+    node_main(MonitorNode, sys.argv if args is None else args)
+
+
+if __name__ == '__main__':
+    main()

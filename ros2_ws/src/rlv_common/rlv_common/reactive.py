@@ -1,0 +1,153 @@
+"""Base class of the reactive nodes (guidance, observers, controllers, monitor).
+
+A reactive node subscribes to its input topics, checks each message (finite values, stamp on
+the step grid), feeds a `rlv_common.lockstep.StepSynchronizer` keyed by the step index of
+the stamp and runs ``on_step(step, values)`` once the inputs of a step are complete
+(lockstep) or when its trigger inputs arrive (real time). It stamps what it publishes with
+the step of the inputs it used (or k+1 for the pipelined value of the next step).
+
+Faults: a non-finite value is rejected (never passed to the core); in lockstep the node then
+ends with exit code 4 and a message naming the topic and step, in real time it logs and
+holds the last good value. A node whose inputs stop for ``stall_timeout`` seconds of wall
+time after it started ends with exit code 3 naming the topics it still waits for. A node
+ends normally (exit 0) after its last step (``duration / dt``).
+"""
+import math
+
+from geometry_msgs.msg import Vector3Stamped
+
+from rlv_common import conversions as conv
+from rlv_common.core.timebase import dt_to_ns, NS_PER_S
+from rlv_common.lockstep import LOCKSTEP, LockstepFault, MODES, StepSynchronizer, Watchdog
+from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode
+from rlv_common.node_main import ParameterValueError
+from rlv_common.qos import DATA_QOS
+
+
+class ReactiveNode(GraphNode):
+    """Subscribe to ``inputs`` and call `on_step` per complete step; see the module doc.
+
+    Subclasses call `setup_inputs` at the end of their constructor.
+    """
+
+    def __init__(self, node_name, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.dt = self.declare_number('dt', 0.01, 'flight-software step [s]', positive=True)
+        try:
+            self.dt_ns = dt_to_ns(self.dt)
+        except ValueError as err:
+            raise ParameterValueError(f'{self.get_name()}: parameter dt: {err}') from None
+        self.mode = self.declare_choice('mode', LOCKSTEP, MODES, 'time mode')
+        duration = self.declare_number('duration', 500.0, 'simulated flight time [s]',
+                                       positive=True)
+        self.steps = int(round(duration / self.dt))
+        self.stall_timeout = self.declare_number(
+            'stall_timeout', 10.0, 'wall time without a complete step before the node ends '
+            'with an error naming the missing topics [s]', positive=True)
+        self.rejected = 0
+        self.started = False
+        self._sync = None
+
+    def setup_inputs(self, inputs, trigger=None):
+        """Subscribe to ``inputs`` = [(topic, msg_type)] and build the synchroniser.
+
+        Parameters
+        ----------
+        trigger : sequence of str, optional
+            Real time: topics that must carry the same step to run a step (default all).
+        """
+        names = [topic for topic, _ in inputs]
+        trigger_slots = None if trigger is None else [names.index(t) for t in trigger]
+        self._sync = StepSynchronizer(names, self._run_step, mode=self.mode,
+                                      trigger_slots=trigger_slots)
+        for slot, (topic, msg_type) in enumerate(inputs):
+            if msg_type is Vector3Stamped:
+                callback = self._vector_callback(slot, topic)
+            else:
+                callback = self._odometry_callback(slot, topic)
+            self.create_subscription(msg_type, topic, callback, DATA_QOS)
+        self._watchdog = Watchdog(self.stall_timeout)
+        self.create_wall_timer(0.25, self._check_progress)
+
+    # -- input checks -----------------------------------------------------------------------
+    def _vector_callback(self, slot, topic):
+        put = self._put
+        dt_ns = self.dt_ns
+        isfinite = math.isfinite
+
+        def on_vector(msg):
+            stamp = msg.header.stamp
+            step, remainder = divmod(stamp.sec * NS_PER_S + stamp.nanosec, dt_ns)
+            vector = msg.vector
+            values = (vector.x, vector.y, vector.z)
+            if remainder or not (isfinite(values[0]) and isfinite(values[1])
+                                 and isfinite(values[2])):
+                self._reject(topic, stamp, values)
+                return
+            put(slot, step, values)
+        return on_vector
+
+    def _odometry_callback(self, slot, topic):
+        def on_odometry(msg):
+            decoded = conv.odometry_from_msg(msg)
+            step, remainder = divmod(decoded[0], self.dt_ns)
+            if remainder or not conv.all_finite(conv.odometry_values(decoded)):
+                self._reject(topic, msg.header.stamp, conv.odometry_values(decoded))
+                return
+            self._put(slot, step, decoded)
+        return on_odometry
+
+    def _put(self, slot, step, values):
+        if not self.started:
+            self.started = True
+            self._watchdog.kick()
+            self.on_first_input(step)
+        try:
+            self._sync.put(slot, step, values)
+        except LockstepFault as err:
+            self.fail(str(err), EXIT_STALLED)
+
+    def _reject(self, topic, stamp, values):
+        self.rejected += 1
+        message = (f'rejected {topic} stamped {stamp.sec}.{stamp.nanosec:09d} s: '
+                   f'{tuple(values)} is not finite or not on the {self.dt:g} s step grid; '
+                   f'it was not passed to the core')
+        if self.mode == LOCKSTEP:
+            self.fail(message, EXIT_NON_FINITE)
+        elif self.rejected <= 10 or self.rejected % 1000 == 0:
+            self.get_logger().error(message + f' (rejection {self.rejected})')
+
+    # -- steps ------------------------------------------------------------------------------
+    def _run_step(self, step, values):
+        if self.done:
+            return
+        self._watchdog.kick()
+        self.on_step(step, values)
+        if step >= self.steps - 1:
+            self.finish()
+
+    def on_first_input(self, step):
+        """Hook: the first valid input of the run arrived, stamped ``step``."""
+
+    def on_step(self, step, values):
+        """Run the core for ``step`` with ``values`` in input order (override)."""
+        raise NotImplementedError
+
+    def _check_progress(self):
+        if self.started and not self.done and self._watchdog.expired():
+            missing = self._sync.missing()
+            self.fail(f'no complete input set for {self.stall_timeout:g} s at step '
+                      f'{self._sync.next_step} (t = {self._sync.next_step * self.dt:.2f} s): '
+                      f'waiting for {", ".join(missing) or "nothing"}', EXIT_STALLED)
+
+    # -- output helpers ---------------------------------------------------------------------
+    def vector_publisher(self, topic, frame_id=conv.BODY_FRAME):
+        """A publisher and its pre-allocated message; returns ``publish(step, values)``."""
+        pub = self.create_publisher(Vector3Stamped, topic, DATA_QOS)
+        msg = conv.make_vector_msg(frame_id)
+        dt_ns = self.dt_ns
+        fill = conv.fill_vector
+
+        def publish(step, values):
+            pub.publish(fill(msg, step * dt_ns, values))
+        return publish

@@ -1,0 +1,52 @@
+"""Outer-loop controller node (``outer_controller``): body-rate command omega_c.
+
+Inputs of step k: ``/rlv/state/attitude``, ``/rlv/state/euler_angles``,
+``/rlv/guidance/attitude_command``, ``.../attitude_command_rate``,
+``/rlv/observer/outer/estimate``. Outputs stamped k: ``/rlv/control/rate_command`` and
+``/rlv/control/rate_command_rate``. The law (``law: proposed`` eq. 24, or ``compared``) and
+the gains come from the node's parameter block. On the critical path: it runs as soon as the
+plant state of step k arrives (the other inputs of step k were published one step ahead).
+"""
+from geometry_msgs.msg import Vector3Stamped
+
+from rlv_common import topics
+from rlv_common.node_main import main as node_main
+from rlv_common.node_params import build_core, declare_core_parameters
+from rlv_common.reactive import ReactiveNode
+
+INPUTS = (topics.ATTITUDE, topics.EULER_ANGLES, topics.ATTITUDE_COMMAND,
+          topics.ATTITUDE_COMMAND_RATE, topics.OUTER_ESTIMATE)
+REALTIME_TRIGGER = (topics.ATTITUDE, topics.EULER_ANGLES)
+
+
+class OuterControllerNode(ReactiveNode):
+    """Thin wrapper of `rlv_controller.core.loops.outer_control_step`."""
+
+    def __init__(self, node_name=topics.OUTER_CONTROLLER, **kwargs):
+        super().__init__(node_name, **kwargs)
+        from rlv_controller.core import loops as ctrl_loops
+        from rlv_controller.core import super_twisting as st
+        self._loops = ctrl_loops
+        flat = declare_core_parameters(self)
+        self.controller = build_core(
+            self, lambda block: st.OuterLoopController(st.OuterControllerGains.from_params(
+                block)), flat, 'outer-loop controller')
+        self._publish_rate = self.vector_publisher(topics.RATE_COMMAND)
+        self._publish_rate_rate = self.vector_publisher(topics.RATE_COMMAND_RATE)
+        self.setup_inputs([(name, Vector3Stamped) for name in INPUTS],
+                          trigger=REALTIME_TRIGGER)
+
+    def on_step(self, step, values):
+        attitude, euler_angles, command, command_rate, estimate = values
+        rate_command, rate_command_rate = self._loops.outer_control_step(
+            self.controller, attitude, euler_angles, command, command_rate, estimate, self.dt)
+        self._publish_rate(step, rate_command)
+        self._publish_rate_rate(step, rate_command_rate)
+
+
+def main(args=None):
+    node_main(OuterControllerNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,328 @@
+"""Plant simulator node (``rlv_plant``): the 6-DOF truth model on the node graph.
+
+Lockstep (default, design notes sec. 4): the plant owns simulated time. It publishes
+``/clock`` and the state of step k (stamped t_k = k dt), waits for the torque stamped t_k,
+publishes the truth lumped terms of step k, integrates to k+1 (RK4, torque held) and
+publishes the next state. It starts only when every expected node is in the graph and every
+input of the pipeline has a publisher (``startup_timeout``), and it ends the run with an error
+naming the missing topic when no torque came for ``stall_timeout`` seconds of wall time.
+
+Real time: the plant steps on a 100 Hz wall-clock timer with a zero-order hold of the latest
+torque, measures the state-to-torque latency of every step and records every step whose
+torque missed its deadline or whose tick came late (``latency_report`` JSON).
+
+A torque that is not finite is rejected, reported and never integrated: in lockstep the run
+ends with exit code 4; in real time the previous torque is held and the rejection counted.
+"""
+import json
+import math
+import time
+
+import numpy as np
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+
+from rlv_common import conversions as conv
+from rlv_common import topics
+from rlv_common.core.timebase import dt_to_ns, NS_PER_S
+from rlv_common.lockstep import check_mode, LOCKSTEP, Watchdog
+from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
+from rlv_common.node_main import ParameterValueError
+from rlv_common.node_params import build_core, declare_core_parameters
+from rlv_common.qos import CLOCK_QOS, DATA_QOS
+
+# Inputs the pipeline needs before step 0 can complete (a publisher each).
+PIPELINE_TOPICS = (topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE,
+                   topics.OUTER_ESTIMATE, topics.INNER_ESTIMATE, topics.RATE_COMMAND,
+                   topics.RATE_COMMAND_RATE, topics.TORQUE_COMMAND)
+MAX_LISTED_STEPS = 200
+
+
+def flight_condition(out):
+    """(Mach, dynamic pressure [Pa], altitude [m]) of a `PlantOutputs`."""
+    return (out.mach, out.dynamic_pressure, out.altitude)
+
+
+def flight_path(out):
+    """(speed [m/s], flight-path angle theta, velocity bank gamma_v [rad])."""
+    return (out.speed, out.flight_path_angle, out.bank_angle)
+
+
+def percentile(values, q):
+    """``q``-th percentile (0..100) of a non-empty sequence, None for an empty one."""
+    return float(np.percentile(values, q)) if len(values) else None
+
+
+class PlantNode(GraphNode):
+    """The truth model behind ROS topics; see the module docstring."""
+
+    def __init__(self, node_name=topics.PLANT, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self._declare_graph_parameters()
+        from rlv_dynamics.core import plant as plant_core
+        flat = declare_core_parameters(self, getattr(plant_core, 'PARAMETER_DEFAULTS', None))
+        config = build_core(self, plant_core.PlantConfig.from_params, flat, 'plant model')
+        self.plant = build_core(self, plant_core.RLVPlant, config, 'plant model')
+        self.k = 0
+        self.started = False
+        self._make_publishers()
+        self.create_subscription(Vector3Stamped, topics.TORQUE_COMMAND, self._on_torque,
+                                 DATA_QOS)
+        self._startup_deadline = time.monotonic() + self.startup_timeout
+        self._watchdog = Watchdog(self.stall_timeout)
+        self._startup_timer = self.create_wall_timer(0.02, self._try_start)
+        self.create_wall_timer(0.25, self._check_progress)
+        self._rt = _RealTimeStats(self.dt) if self.mode != LOCKSTEP else None
+        self._held_torque = np.zeros(3)
+        self._held_step = -1
+        self.rejected = 0
+        self.t_start = None
+
+    # -- set-up -----------------------------------------------------------------------------
+    def _declare_graph_parameters(self):
+        self.dt = self.declare_number('dt', 0.01, 'flight-software step [s]', positive=True)
+        try:
+            self.dt_ns = dt_to_ns(self.dt)
+        except ValueError as err:
+            raise ParameterValueError(f'{self.get_name()}: parameter dt: {err}') from None
+        self.mode = self.declare_choice('mode', LOCKSTEP, ('lockstep', 'realtime'),
+                                        'time mode')
+        check_mode(self.mode)
+        duration = self.declare_number('duration', 500.0, 'simulated flight time [s]',
+                                       positive=True)
+        self.steps = int(round(duration / self.dt))
+        if self.steps < 1:
+            raise ParameterValueError(f'{self.get_name()}: parameter duration must be >= dt')
+        self.startup_timeout = self.declare_number(
+            'startup_timeout', 60.0, 'wall time to wait for every node and topic [s]',
+            positive=True)
+        self.stall_timeout = self.declare_number(
+            'stall_timeout', 10.0, 'lockstep: wall time without a torque before the run '
+            'ends with an error [s]', positive=True)
+        self.expected_nodes = list(self.declare(
+            'expected_nodes', list(topics.CONTROL_NODES[1:]),
+            'nodes that must be in the graph before step 0'))
+        self.latency_report = self.declare(
+            'latency_report', '', 'real time: write the latency/deadline report JSON here')
+        self.clock_every = int(self.declare(
+            'clock_decimation', 1, 'publish /clock every N steps (1: every step)'))
+        if self.clock_every < 1:
+            raise ParameterValueError(
+                f'{self.get_name()}: parameter clock_decimation must be >= 1')
+
+    def _make_publishers(self):
+        vec = Vector3Stamped
+        self._pubs = {name: self.create_publisher(vec, name, DATA_QOS) for name in (
+            topics.ATTITUDE, topics.EULER_ANGLES, topics.ANGULAR_VELOCITY,
+            topics.FLIGHT_CONDITION, topics.FLIGHT_PATH, topics.OUTER_TRUTH,
+            topics.INNER_TRUTH)}
+        self._pub_odom = self.create_publisher(Odometry, topics.ODOMETRY, DATA_QOS)
+        self._pub_clock = self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS)
+        self._msgs = {name: conv.make_vector_msg(conv.BODY_FRAME) for name in self._pubs}
+        self._msgs[topics.EULER_ANGLES].header.frame_id = conv.LAUNCH_FRAME
+        self._odom = conv.make_odometry_msg()
+        self._clock = conv.make_clock_msg()
+
+    def missing_inputs(self):
+        """Expected nodes not in the graph and pipeline topics without a publisher."""
+        present = set(self.get_node_names())
+        nodes = [name for name in self.expected_nodes if name not in present]
+        topics_missing = [name for name in PIPELINE_TOPICS if self.count_publishers(name) == 0]
+        return nodes, topics_missing
+
+    def _try_start(self):
+        if self.started or self.done:
+            return
+        nodes, missing = self.missing_inputs()
+        if not nodes and not missing:
+            self.started = True
+            self._startup_timer.cancel()
+            self._watchdog.kick()
+            self.t_start = time.perf_counter()
+            if self.mode == LOCKSTEP:
+                self.publish_state()
+            else:
+                self._rt.start()
+                self.publish_state()
+                self.create_wall_timer(self.dt, self._on_tick)
+        elif time.monotonic() > self._startup_deadline:
+            self.fail(f'start-up timed out after {self.startup_timeout:g} s: nodes not in the '
+                      f'graph: {nodes or "none"}; topics without a publisher: '
+                      f'{missing or "none"}', EXIT_STALLED)
+
+    # -- the step ---------------------------------------------------------------------------
+    def publish_state(self):
+        """Publish /clock and the state of step k (critical-path topics first)."""
+        stamp = self.k * self.dt_ns
+        out = self.plant.outputs()
+        msgs, pubs = self._msgs, self._pubs
+        for name, values in ((topics.ATTITUDE, out.attitude),
+                             (topics.EULER_ANGLES, out.euler_angles),
+                             (topics.ANGULAR_VELOCITY, out.angular_velocity)):
+            pubs[name].publish(conv.fill_vector(msgs[name], stamp, values))
+        if self._rt is not None:
+            self._rt.state_published(self.k)
+        self._pub_odom.publish(conv.fill_odometry(
+            self._odom, stamp, out.position_L, out.orientation_q_LB, out.velocity_B,
+            out.angular_velocity))
+        for name, values in ((topics.FLIGHT_CONDITION, flight_condition(out)),
+                             (topics.FLIGHT_PATH, flight_path(out))):
+            pubs[name].publish(conv.fill_vector(msgs[name], stamp, values))
+        if self.k % self.clock_every == 0:
+            self._pub_clock.publish(conv.fill_clock(self._clock, stamp))
+
+    def _integrate(self, torque):
+        """Truth terms of step k, RK4 to k+1; returns the truth pair (published after)."""
+        truth = self.plant.truth_lumped_terms(torque)
+        self.plant.step(torque, self.dt)
+        return truth
+
+    def _publish_truth(self, stamp, truth):
+        df_true, dd_true = truth
+        self._pubs[topics.OUTER_TRUTH].publish(
+            conv.fill_vector(self._msgs[topics.OUTER_TRUTH], stamp, df_true))
+        self._pubs[topics.INNER_TRUTH].publish(
+            conv.fill_vector(self._msgs[topics.INNER_TRUTH], stamp, dd_true))
+
+    def _on_torque(self, msg):
+        stamp = msg.header.stamp
+        step_ns = stamp.sec * NS_PER_S + stamp.nanosec
+        vector = msg.vector
+        torque = (vector.x, vector.y, vector.z)
+        step, remainder = divmod(step_ns, self.dt_ns)
+        if remainder or not conv.all_finite(torque):
+            self._reject(step_ns, torque)
+            return
+        if self.mode != LOCKSTEP:
+            if step > self._held_step:
+                self._held_torque = np.array(torque)
+                self._held_step = step
+                self._rt.torque_received(step)
+            return
+        if not self.started or step != self.k or self.done:
+            return  # stale duplicate (or a step we are not at): lockstep ignores it
+        self._watchdog.kick()
+        stamp_k = self.k * self.dt_ns
+        truth = self._integrate(np.array(torque))
+        self.k += 1
+        if self.k >= self.steps:
+            self._publish_truth(stamp_k, truth)
+            self.finish(f'flight complete: {self.steps} steps ({self.steps * self.dt:g} s) in '
+                        f'{time.perf_counter() - self.t_start:.2f} s wall')
+            return
+        self.publish_state()
+        self._publish_truth(stamp_k, truth)
+
+    def _reject(self, step_ns, torque):
+        self.rejected += 1
+        message = (f'rejected {topics.TORQUE_COMMAND} stamped {step_ns} ns '
+                   f'(step {step_ns / self.dt_ns:g}): {torque} is not a finite torque on '
+                   f'the step grid; it was not applied to the plant')
+        if self.mode == LOCKSTEP:
+            self.fail(message, EXIT_NON_FINITE)
+        else:
+            self.get_logger().error(message + ' (holding the previous torque)')
+
+    def _on_tick(self):
+        """Real time: integrate step k with the held torque, publish step k+1."""
+        if self.done:
+            return
+        self._rt.tick(self.k, self._held_step)
+        stamp_k = self.k * self.dt_ns
+        truth = self._integrate(self._held_torque)
+        self.k += 1
+        if self.k >= self.steps:
+            self._publish_truth(stamp_k, truth)
+            self._write_latency_report()
+            self.finish(f'real-time flight complete: {self.steps} steps')
+            return
+        self.publish_state()
+        self._publish_truth(stamp_k, truth)
+
+    # -- faults and reports -----------------------------------------------------------------
+    def _check_progress(self):
+        if not self.started or self.done or self.mode != LOCKSTEP:
+            return
+        if self._watchdog.expired():
+            nodes, missing = self.missing_inputs()
+            self.fail(f'no progress for {self.stall_timeout:g} s at step {self.k} '
+                      f'(t = {self.k * self.dt:.2f} s): no {topics.TORQUE_COMMAND} stamped '
+                      f'{self.k * self.dt_ns} ns; topics without a publisher: '
+                      f'{missing or "none"}; nodes gone: {nodes or "none"}', EXIT_STALLED)
+
+    def _write_latency_report(self):
+        report = self._rt.report()
+        report['rejected_torques'] = self.rejected
+        self.get_logger().info(
+            'real time: state-to-torque latency median {median_ms} ms, p99 {p99_ms} ms, max '
+            '{max_ms} ms; missed deadlines {missed_count}, late ticks {late_count}'.format(
+                **report['latency'], missed_count=report['missed_count'],
+                late_count=report['late_count']))
+        if self.latency_report:
+            with open(self.latency_report, 'w', encoding='utf-8') as stream:
+                json.dump(report, stream, indent=2)
+
+
+class _RealTimeStats:
+    """Wall-clock bookkeeping of the real-time mode (state-to-torque latency, deadlines)."""
+
+    def __init__(self, dt, late_fraction=0.5):
+        self.dt = dt
+        self.late_threshold = late_fraction * dt
+        self.n = 0
+        self._publish_time = {}
+        self.latencies = []
+        self.missed = []
+        self.late = []
+        self.lateness = []
+        self._t0 = None
+
+    def start(self):
+        self._t0 = time.perf_counter()
+
+    def state_published(self, step):
+        self._publish_time[step] = time.perf_counter()
+
+    def torque_received(self, step):
+        sent = self._publish_time.pop(step, None)
+        if sent is not None:
+            self.latencies.append(time.perf_counter() - sent)
+
+    def tick(self, step, held_step):
+        """Tick integrating ``step``: ideal time t0 + (step+1) dt; held torque of held_step."""
+        lateness = time.perf_counter() - (self._t0 + (step + 1) * self.dt)
+        self.lateness.append(lateness)
+        if lateness > self.late_threshold:
+            self.late.append(step)
+        if held_step != step:
+            self.missed.append(step)
+        self.n += 1
+
+    def report(self):
+        ms = [1e3 * value for value in self.latencies]
+        lateness_ms = [1e3 * value for value in self.lateness]
+        return {
+            'steps': self.n, 'dt_s': self.dt,
+            'latency': {'samples': len(ms), 'median_ms': _round(percentile(ms, 50)),
+                        'p99_ms': _round(percentile(ms, 99)),
+                        'max_ms': _round(max(ms) if ms else None)},
+            'tick_lateness': {'median_ms': _round(percentile(lateness_ms, 50)),
+                              'p99_ms': _round(percentile(lateness_ms, 99)),
+                              'max_ms': _round(max(lateness_ms) if lateness_ms else None),
+                              'threshold_ms': 1e3 * self.late_threshold},
+            'missed_count': len(self.missed), 'missed_steps': self.missed[:MAX_LISTED_STEPS],
+            'late_count': len(self.late), 'late_steps': self.late[:MAX_LISTED_STEPS],
+        }
+
+
+def _round(value):
+    return None if value is None or not math.isfinite(value) else round(value, 4)
+
+
+def main(args=None):
+    node_main(PlantNode, args)
+
+
+if __name__ == '__main__':
+    main()
