@@ -11,7 +11,8 @@
 rlv_plant:
   ros__parameters:
     vehicle_file: ''              # '' = packaged HORUS-2B (rlv_dynamics/data/horus2b.yaml)
-    torque_limit: [5.0e+5, 5.0e+5, 5.0e+5]   # N m per axis; SAME as inner_controller
+    torque_limit: [5.0e+6, 5.0e+6, 5.0e+6]   # N m per axis; SAME as inner_controller
+                                  # (docs/scenarios.md: why not the paper's 4e5)
     initial:
       attitude_deg: [51.2452, -2.0498, 180.0]    # alpha, beta, Euler roll (paper, Sec. V)
       angular_velocity_deg_s: [0.0, 0.0, 0.0]    # paper, Sec. V
@@ -26,7 +27,18 @@ rlv_plant:
       bias: [0.0, 0.0, 0.0]                      # N m
 
 rlv_guidance:
-  ros__parameters: {}
+  ros__parameters:                # rlv_guidance defaults, written out (docs/guidance.md)
+    alpha_schedule:               # alpha_d(Mach), piecewise linear (design notes sec. 1)
+      mach: [3.0, 6.0, 10.0, 20.0]
+      alpha_deg: [20.0, 30.0, 45.0, 51.2452]
+    beta_deg: 0.0                 # beta_d
+    bank_schedule:                # bank(t): reversals; large manoeuvre 77-150 s (paper)
+      time: [0.0, 10.0, 77.0, 90.0, 140.0, 150.0, 250.0, 265.0, 380.0, 395.0]   # s
+      bank_deg: [0.0, 55.0, 55.0, -70.0, -70.0, 55.0, 55.0, -55.0, -55.0, 55.0]
+    filter:
+      natural_frequency: [1.0, 1.0, 1.0]   # rad/s, command filter (alpha, beta, roll)
+    roll_reference_deg: 180.0     # branch of the first gamma_d (paper's initial roll)
+    earth_radius: 6371000.0       # m, as the plant's earth.radius
 
 outer_observer:
   ros__parameters:
@@ -79,6 +91,6 @@ inner_controller:
     gamma: 1.5                    # gamma_omega  (Table 3 as printed; theory needs < 1)
     epsilon: 1.0e-3               # rad/s, boundary layer of sat (not given by the paper)
     inertia: [56241.0, 1.0e+6, 985392.0]         # kg m^2, J0 (paper)
-    torque_limit: [5.0e+5, 5.0e+5, 5.0e+5]       # N m per axis; SAME as rlv_plant
+    torque_limit: [5.0e+6, 5.0e+6, 5.0e+6]       # N m per axis; SAME as rlv_plant
     use_rate_command_derivative: true            # d omega_c/dt feed-forward of eq. (41)
     anti_windup: true             # conditional integration while saturated

@@ -1,0 +1,97 @@
+# Theory-consistent configuration of Mu et al. (IEEE Access 2019): Table 3 gains EXCEPT
+# gamma_Omega = gamma_omega = 0.5 (eqs. 21, 39 require 0 < gamma < 1); every other value is
+# identical to paper.yaml, with the documented choices for everything the paper
+# leaves open (docs/scenarios.md explains each value). ONE file for the in-process reference
+# loop (scripts/run_reference.sh --params) and the node graph (--ros-args --params-file).
+# SI units and radians unless a key says _deg.
+/**:
+  ros__parameters:
+    dt: 0.01                      # s, flight-software step (paper: 0.01 s, 100 Hz)
+    use_sim_time: true            # the plant owns time (lockstep, /clock)
+
+rlv_plant:
+  ros__parameters:
+    vehicle_file: ''              # '' = packaged HORUS-2B (rlv_dynamics/data/horus2b.yaml)
+    torque_limit: [5.0e+6, 5.0e+6, 5.0e+6]   # N m per axis; SAME as inner_controller
+                                  # (docs/scenarios.md: why not the paper's 4e5)
+    initial:
+      attitude_deg: [51.2452, -2.0498, 180.0]    # alpha, beta, Euler roll (paper, Sec. V)
+      angular_velocity_deg_s: [0.0, 0.0, 0.0]    # paper, Sec. V
+      altitude: 70000.0           # m (design notes sec. 1: Mach 20 at 70 km)
+      speed: 5941.0               # m/s
+      flight_path_angle_deg: -0.5
+    disturbance:
+      enabled: true
+      amplitude: [1.0e+4, 2.0e+4, 2.0e+4]        # N m
+      angular_frequency: [0.5, 0.3, 0.4]         # rad/s
+      phase: [0.0, 0.5, 1.0]                     # rad
+      bias: [0.0, 0.0, 0.0]                      # N m
+
+rlv_guidance:
+  ros__parameters:                # rlv_guidance defaults, written out (docs/guidance.md)
+    alpha_schedule:               # alpha_d(Mach), piecewise linear (design notes sec. 1)
+      mach: [3.0, 6.0, 10.0, 20.0]
+      alpha_deg: [20.0, 30.0, 45.0, 51.2452]
+    beta_deg: 0.0                 # beta_d
+    bank_schedule:                # bank(t): reversals; large manoeuvre 77-150 s (paper)
+      time: [0.0, 10.0, 77.0, 90.0, 140.0, 150.0, 250.0, 265.0, 380.0, 395.0]   # s
+      bank_deg: [0.0, 55.0, 55.0, -70.0, -70.0, 55.0, 55.0, -55.0, -55.0, 55.0]
+    filter:
+      natural_frequency: [1.0, 1.0, 1.0]   # rad/s, command filter (alpha, beta, roll)
+    roll_reference_deg: 180.0     # branch of the first gamma_d (paper's initial roll)
+    earth_radius: 6371000.0       # m, as the plant's earth.radius
+
+outer_observer:
+  ros__parameters:
+    seso:                         # eq. (5); Sec. V SISO values reused per axis
+      beta_1: 4.0
+      beta_2: 18.0
+      a: 2.0                      # E11a
+      b: 18.0                     # E11b
+    steso:                        # eq. (42) with stabilising signs; Sec. V values
+      beta_1: 5.0
+      beta_2: 20.0
+      beta_3: 1.5
+      beta_4: 150.0
+      a: 0.5
+
+inner_observer:
+  ros__parameters:
+    inertia: [56241.0, 1.0e+6, 985392.0]         # kg m^2, J0 of the COM (paper)
+    seso:                         # eq. (15) corrected; Sec. V SISO values reused per axis
+      beta_1: 4.0
+      beta_2: 18.0
+      a: 2.0
+      b: 18.0
+    steso:
+      beta_1: 5.0
+      beta_2: 20.0
+      beta_3: 1.5
+      beta_4: 150.0
+      a: 0.5
+
+outer_controller:
+  ros__parameters:
+    law: proposed                 # proposed (eq. 24) | compared
+    k: 2.0                        # k_Omega      (Table 3)
+    k1: 2.0                       # k_Omega1
+    k2: 4.0                       # k_Omega2
+    k3: 1.0                       # k_Omega3
+    k4: 0.5                       # k_Omega4
+    gamma: 0.5                    # gamma_Omega: 0 < gamma < 1 as eq. (21) requires
+    epsilon: 1.0e-3               # rad, boundary layer of sat (not given by the paper)
+
+inner_controller:
+  ros__parameters:
+    law: proposed                 # proposed (eq. 41) | compared
+    k: 15.0                       # k_omega      (Table 3)
+    k1: 5.0                       # k_omega1
+    k2: 4.5                       # k_omega2
+    k3: 0.2                       # k_omega3
+    k4: 0.2                       # k_omega4
+    gamma: 0.5                    # gamma_omega: 0 < gamma < 1 as eq. (39) requires
+    epsilon: 1.0e-3               # rad/s, boundary layer of sat (not given by the paper)
+    inertia: [56241.0, 1.0e+6, 985392.0]         # kg m^2, J0 (paper)
+    torque_limit: [5.0e+6, 5.0e+6, 5.0e+6]       # N m per axis; SAME as rlv_plant
+    use_rate_command_derivative: true            # d omega_c/dt feed-forward of eq. (41)
+    anti_windup: true             # conditional integration while saturated

@@ -1,0 +1,208 @@
+"""The in-process reference closed loop: step order, determinism, the 500 s flight, divergence.
+
+* The 500 s ``proposed`` flight with the shipped paper gains is run ONCE (module fixture,
+  ~25 s) and shared: no NaN, attitude tracked within `TRACKING_BOUND_DEG` after the initial
+  transient, applied torque within the actuator limit, one row per 0.01 s.
+* The loop is checked against an independent re-implementation of the step of
+  docs/architecture.md written here from the adapters (rows equal bit for bit), and the order
+  of the calls is checked with spies that wrap the real components.
+* A divergent configuration (actuator limit far too small) stops with status ``diverged``,
+  a message naming the axis, and the rows computed so far.
+"""
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from rlv_bringup.core import closed_loop
+from rlv_bringup.core import scenarios
+from rlv_bringup.core import summary as summary_mod
+from rlv_bringup.core import timeseries as tsc
+
+# Stated bound for "tracked" after the initial transient (t >= SETTLE_S): every axis within
+# 2 deg of the command, the paper's proposed controller reports 1.028 / 0.18 / 0.89 deg.
+TRACKING_BOUND_DEG = 2.0
+SETTLE_S = 10.0
+EXACT = 0.0
+
+
+@pytest.fixture(scope='module')
+def flight():
+    """The default run: scenario proposed, paper gains, 500 s."""
+    spec = scenarios.resolve()
+    result = closed_loop.ClosedLoop(spec).run()
+    summary = summary_mod.summarize(result.timeseries, spec.as_dict(), result.wall_time_s,
+                                    result.status, result.message)
+    return spec, result, summary
+
+
+def test_default_spec_is_the_paper_reproduction():
+    spec = scenarios.resolve()
+    assert (spec.scenario, spec.observer, spec.law, spec.gains) == (
+        'proposed', 'seso', 'proposed', 'paper')
+    assert spec.duration_s == 500.0 and spec.dt == 0.01 and spec.steps == 50000
+    assert spec.params['outer_controller']['gamma'] == 1.5
+    assert scenarios.resolve(gains='theory').params['inner_controller']['gamma'] == 0.5
+
+
+def test_500s_flight_finishes_without_nan(flight):
+    _, result, summary = flight
+    assert result.status == 'ok', result.message
+    assert summary['finite'] is True
+    assert len(result.timeseries) == 50000
+    np.testing.assert_array_equal(result.timeseries['t'], np.arange(50000) * 0.01)
+    assert np.all(np.isfinite(result.timeseries.to_array()))
+
+
+def test_500s_flight_tracks_the_attitude_command(flight):
+    _, result, _ = flight
+    series = result.timeseries
+    error = summary_mod.wrap_angle(series.columns_array(tsc.ATTITUDE_COLUMNS)
+                                   - series.columns_array(tsc.COMMAND_COLUMNS))
+    late = series['t'] >= SETTLE_S
+    peak = np.degrees(np.abs(error[late]).max(axis=0))
+    assert np.all(peak < TRACKING_BOUND_DEG), dict(zip(tsc.ATTITUDE_COLUMNS, peak))
+
+
+def test_500s_flight_torque_within_the_limit(flight):
+    spec, result, summary = flight
+    limit = np.asarray(spec.torque_limit_Nm)
+    torque = result.timeseries.columns_array(tsc.TORQUE_COLUMNS)
+    assert np.all(np.abs(torque) <= limit)
+    assert summary['torque']['limit_Nm'] == dict(zip('xyz', limit.tolist()))
+    # The plant applies the same limit (one actuator, one limit).
+    assert spec.params['rlv_plant']['torque_limit'] == spec.params['inner_controller'][
+        'torque_limit']
+
+
+def test_500s_flight_flies_the_reentry(flight):
+    _, _, summary = flight
+    assert summary['end']['mach'] < 20.0
+    assert summary['end']['altitude_m'] < 70000.0
+
+
+def _spec(duration_s=0.5, overrides=None):
+    spec = scenarios.resolve(duration_s=duration_s)
+    params = copy.deepcopy(spec.params)
+    for (node, key), value in (overrides or {}).items():
+        params[node][key] = value
+    return scenarios.RunSpec(spec.scenario, spec.observer, spec.law, spec.gains,
+                             spec.params_path, params, spec.duration_s, spec.dt)
+
+
+def _independent_rows(spec, steps):
+    """The step of docs/architecture.md written out again, from freshly built components."""
+    from rlv_controller.core.loops import inner_control_step, outer_control_step
+    from rlv_observer.core.loops import inner_observer_update, outer_observer_update
+    parts = closed_loop._Components(spec)
+    plant, guidance = parts.plant, parts.guidance
+    first = plant.outputs()
+    guidance.reset(first.mach, first.position_L, first.orientation_q_LB, first.velocity_B)
+    rows = []
+    for k in range(steps):
+        out = plant.outputs()
+        omega_d, d_omega_d = guidance.command
+        df_hat = parts.outer_obs.disturbance_estimate
+        dd_hat = parts.inner_obs.disturbance_estimate
+        omega_c, d_omega_c = outer_control_step(parts.outer_ctrl, out.attitude,
+                                                out.euler_angles, omega_d, d_omega_d, df_hat,
+                                                spec.dt)
+        torque = inner_control_step(parts.inner_ctrl, out.angular_velocity, omega_c,
+                                    d_omega_c, dd_hat, spec.dt)
+        df_true, dd_true = plant.truth_lumped_terms(torque)
+        outer_observer_update(parts.outer_obs, out.attitude, out.angular_velocity,
+                              out.euler_angles, omega_d, d_omega_d, spec.dt)
+        inner_observer_update(parts.inner_obs, out.angular_velocity, omega_c, d_omega_c,
+                              torque, np.asarray(spec.params['inner_observer']['inertia']),
+                              spec.dt)
+        guidance.update(out.mach, out.position_L, out.orientation_q_LB, out.velocity_B,
+                        spec.dt)
+        rows.append(np.concatenate(([k * spec.dt], out.attitude, out.angular_velocity,
+                                    omega_d, omega_c, torque, df_hat, df_true, dd_hat,
+                                    dd_true)))
+        plant.step(torque, spec.dt)
+    return np.array(rows)
+
+
+def test_loop_equals_an_independent_implementation_of_the_step():
+    spec = _spec()
+    result = closed_loop.ClosedLoop(spec).run()
+    series = result.timeseries
+    names = (tsc.TIME_COLUMNS + tsc.ATTITUDE_COLUMNS + tsc.RATE_COLUMNS + tsc.COMMAND_COLUMNS
+             + tsc.RATE_COMMAND_COLUMNS + tsc.TORQUE_COLUMNS + tsc.OUTER_ESTIMATE_COLUMNS
+             + tsc.OUTER_TRUTH_COLUMNS + tsc.INNER_ESTIMATE_COLUMNS + tsc.INNER_TRUTH_COLUMNS)
+    expected = _independent_rows(spec, spec.steps)
+    np.testing.assert_allclose(series.columns_array(names), expected, rtol=0, atol=EXACT)
+
+
+def test_profiled_and_plain_steps_give_identical_rows():
+    spec = _spec(duration_s=0.3)
+    plain = closed_loop.ClosedLoop(spec).run().timeseries.to_array()
+    profiled = closed_loop.ClosedLoop(spec).run(profile=True)
+    np.testing.assert_array_equal(profiled.timeseries.to_array(), plain)
+    assert set(profiled.part_times_s) == set(closed_loop.PARTS)
+    assert all(value > 0.0 for value in profiled.part_times_s.values())
+
+
+class _Spy:
+    """Wraps a real component and logs the calls (the values still come from the real one)."""
+
+    def __init__(self, name, target, log):
+        self._name, self._target, self._log = name, target, log
+
+    def __getattr__(self, attribute):
+        value = getattr(self._target, attribute)
+        if attribute in ('command', 'disturbance_estimate'):
+            self._log.append(f'{self._name}.{attribute}')
+            return value
+        if callable(value):
+            def call(*args, **kwargs):
+                self._log.append(f'{self._name}.{attribute}')
+                return value(*args, **kwargs)
+            return call
+        return value
+
+
+def test_step_follows_the_architecture_order():
+    spec = _spec(duration_s=0.02)
+    parts = closed_loop._Components(spec)
+    log = []
+    for name in ('plant', 'guidance', 'outer_obs', 'inner_obs', 'ctrl_loops', 'obs_loops'):
+        setattr(parts, name, _Spy(name, getattr(parts, name), log))
+    loop = closed_loop.ClosedLoop(spec, components=parts)
+    log.clear()
+    loop.step()
+    assert log == [
+        'plant.outputs', 'guidance.command', 'outer_obs.disturbance_estimate',
+        'inner_obs.disturbance_estimate', 'ctrl_loops.outer_control_step',
+        'ctrl_loops.inner_control_step', 'plant.truth_lumped_terms',
+        'obs_loops.outer_observer_update', 'outer_obs.update',
+        'obs_loops.inner_observer_update', 'inner_obs.update',
+        'guidance.update', 'plant.step']
+
+
+def test_divergent_run_stops_with_a_named_cause_and_keeps_the_rows():
+    tiny = [1.0e3, 1.0e3, 1.0e3]   # N m: ~1/500 of the nominal limit, cannot hold attitude
+    spec = _spec(duration_s=60.0, overrides={('rlv_plant', 'torque_limit'): tiny,
+                                             ('inner_controller', 'torque_limit'): tiny})
+    result = closed_loop.ClosedLoop(spec).run()
+    assert result.status == 'diverged'
+    assert 'tracking error' in result.message and 'exceeds 30 deg' in result.message
+    assert any(axis in result.message for axis in tsc.ATTITUDE_COLUMNS)
+    series = result.timeseries
+    assert 0 < len(series) < spec.steps
+    assert len(series) == result.steps
+    last = summary_mod.wrap_angle(series.columns_array(tsc.ATTITUDE_COLUMNS)[-1]
+                                  - series.columns_array(tsc.COMMAND_COLUMNS)[-1])
+    assert np.degrees(np.abs(last)).max() > closed_loop.DIVERGENCE_BOUND_DEG
+
+
+def test_check_flags_non_finite_values():
+    spec = _spec(duration_s=0.02)
+    loop = closed_loop.ClosedLoop(spec)
+    row = loop.step()
+    loop.check(row)
+    row[tsc.STANDARD_COLUMNS.index('M_y')] = math.nan
+    with pytest.raises(closed_loop.DivergenceError, match='non-finite M_y'):
+        loop.check(row)
