@@ -23,9 +23,10 @@ drag against the air velocity, side force along body z). These are the moment te
 eq. (1), read as in the design notes (errata of eq. (1)), with c for the pitch channel.
 
 ``C_m,eff`` is the pitching moment the plant sees (``pitch_trim.mode`` of the vehicle file):
-``schedule``: ``Cm(alpha, M) - (1 - f) Cm(alpha_trim(M), M)`` (flaps trim the vehicle on the
-schedule; the fraction ``f`` of the trim moment is left over); ``untrimmed``: ``Cm``;
-``none``: 0.
+``schedule``: ``Cm(alpha, M) - (1 - f) Cm_trim(M)`` with ``Cm_trim`` = Cm on the trim
+schedule ``alpha_trim(M)``, tabulated at the Mach nodes and linear in Mach between them (the
+flaps trim the vehicle on the schedule; the fraction ``f`` of the trim moment is left
+over); ``untrimmed``: ``Cm``; ``none``: 0.
 """
 import bisect
 import csv
@@ -128,6 +129,27 @@ def interp1(grid, values, x):
     return values[i] + f * (values[i + 1] - values[i])
 
 
+def merged_node_table(tables, extra_mach=()):
+    """Resample tables onto the union of their grids; node values are tuples.
+
+    Exact: on the union grid the bilinear interpolant of the resampled nodes equals each
+    original (clamped) bilinear interpolant, because every original cell is split only along
+    lines where the original is linear. Used by the plant's fast derivative: one cell search
+    serves every coefficient. ``extra_mach`` adds Mach nodes (the trim schedule's).
+
+    Returns
+    -------
+    tuple
+        ``(alpha_grid, mach_grid, nodes)`` with ``nodes[i][j]`` the tuple of the tables'
+        values at ``(alpha_grid[i], mach_grid[j])``.
+    """
+    alpha_grid = tuple(sorted({a for t in tables for a in t.alpha_deg}))
+    mach_grid = tuple(sorted({m for t in tables for m in t.mach} | set(extra_mach)))
+    nodes = tuple(tuple(tuple(t.value(a, m) for t in tables) for m in mach_grid)
+                  for a in alpha_grid)
+    return alpha_grid, mach_grid, nodes
+
+
 class AeroModel:
     """Aerodynamic forces and moments in the paper's body frame.
 
@@ -169,6 +191,16 @@ class AeroModel:
         self._trim_keep = 1.0 - v.untrimmed_fraction
         self._trim_grid = tuple(v.trim_mach)
         self._trim_alpha_deg = tuple(a / DEG for a in v.trim_alpha)
+        # Trim moment table: Cm on the trim schedule at the Mach nodes of the Cm table and of
+        # the schedule, linear in Mach in between (a flap trim table; docs/plant.md sec. 5).
+        cm_table = self.tables['pitch_moment']
+        if self._mode == 'schedule':
+            self.trim_mach_nodes = tuple(sorted(set(cm_table.mach) | set(self._trim_grid)))
+            self.trim_cm_nodes = tuple(
+                cm_table.value(interp1(self._trim_grid, self._trim_alpha_deg, m), m)
+                for m in self.trim_mach_nodes)
+        else:
+            self.trim_mach_nodes, self.trim_cm_nodes = (), ()
 
     def coefficients(self, alpha, mach):
         """Table coefficients ``(CL, CD, Cm, CY_beta, Cl_beta, Cn_beta)`` at alpha [rad], Mach.
@@ -184,6 +216,14 @@ class AeroModel:
                 out[k] = bilinear(values, i, fa, j, fm)
         return tuple(out)
 
+    def trim_moment(self, mach):
+        """Pitching-moment coefficient of the trim schedule, ``Cm(alpha_trim(M), M)``.
+
+        Tabulated at the Mach nodes of the Cm table and of the schedule (exact there) and
+        linear in Mach in between (schedule mode only).
+        """
+        return interp1(self.trim_mach_nodes, self.trim_cm_nodes, mach)
+
     def trim_alpha(self, mach):
         """Trim angle of attack [rad] of the flap schedule at ``mach`` (schedule mode)."""
         return interp1(self._trim_grid, self._trim_alpha_deg, mach) * DEG
@@ -196,8 +236,7 @@ class AeroModel:
             else cm_table
         if self._mode == 'untrimmed':
             return cm
-        alpha_trim_deg = interp1(self._trim_grid, self._trim_alpha_deg, mach)
-        return cm - self._trim_keep * self.tables['pitch_moment'].value(alpha_trim_deg, mach)
+        return cm - self._trim_keep * self.trim_moment(mach)
 
     def forces_moments(self, alpha, beta, mach, qbar, speed, omega):
         """Force [N] and moment [N m] in the body frame (x fwd, y up, z starboard).

@@ -32,16 +32,17 @@ import dataclasses
 import math
 
 import numpy as np
-from rlv_common.core.com_model import attitude_kinematics_matrix, gyroscopic_acceleration
 from rlv_common.core.params import ParamFileError
 
 from rlv_dynamics.core import frames
 from rlv_dynamics.core.aerodynamics import AeroModel
 from rlv_dynamics.core.atmosphere import AtmosphereRangeError, US76Atmosphere
 from rlv_dynamics.core.disturbance import SinusoidalDisturbance
+from rlv_dynamics.core.fast_dynamics import make_derivative, OutOfAtmosphere
 from rlv_dynamics.core.vehicle import load_vehicle, VehicleFileError  # noqa: F401 (re-export)
 
 DEG = math.pi / 180.0
+TWO_PI = 2.0 * math.pi
 
 # Flat parameter keys of the rlv_plant block with their defaults (docs/plant.md sec. 9).
 PARAMETER_DEFAULTS = {
@@ -276,8 +277,11 @@ class RLVPlant:
         self.inertia = tuple(j * s for j, s in zip(self.inertia_nominal, c.inertia_scale))
         self.mass = self.vehicle.mass * c.mass_scale
         self.torque_limit = np.array(c.torque_limit, dtype=float)
+        self._limit = tuple(c.torque_limit)
         self._mu = c.earth_mu if c.gravity else 0.0
         self._re = c.earth_radius
+        self._f = make_derivative(self.aero, self.atmosphere, c.disturbance, self.inertia,
+                                  self.mass, self._mu, self._re, c.aero_enabled)
         self.reset()
 
     # ------------------------------------------------------------------ state handling
@@ -288,7 +292,8 @@ class RLVPlant:
         self.step_index = 0
         self._time = 0.0
         self._dt_uniform = None
-        self.applied_torque = np.zeros(3)
+        self._applied = (0.0, 0.0, 0.0)
+        self._k1_cache = None
         self._phi_ref = None
         self._gamma_ref = self.config.initial_attitude[2]
         self._outputs = None
@@ -318,6 +323,7 @@ class RLVPlant:
         q = q / np.linalg.norm(q)
         self._state = (*self._state[0:6], *q.tolist(), *w.tolist())
         self._outputs = None
+        self._k1_cache = None
         self._unwrap_euler()
 
     def is_finite(self):
@@ -327,74 +333,42 @@ class RLVPlant:
     def clamp_torque(self, torque):
         """The torque the actuators apply: ``torque`` clipped to +-torque_limit per axis.
 
+        Returns a 3-tuple of floats [N m].
+
         Raises
         ------
         PlantError
             If ``torque`` is not 3 finite numbers.
         """
         try:
-            m = np.asarray(torque, dtype=float).reshape(3)
+            m0, m1, m2 = torque
+            m0, m1, m2 = float(m0), float(m1), float(m2)
         except (TypeError, ValueError):
             raise PlantError(f'torque must be 3 numbers [N m], got {torque!r}') from None
-        if not np.all(np.isfinite(m)):
-            raise PlantError(f'torque command is not finite: {m.tolist()!r} N m')
-        return np.clip(m, -self.torque_limit, self.torque_limit)
+        if not (math.isfinite(m0) and math.isfinite(m1) and math.isfinite(m2)):
+            raise PlantError(f'torque command is not finite: {[m0, m1, m2]!r} N m')
+        lx, ly, lz = self._limit
+        return (lx if m0 > lx else -lx if m0 < -lx else m0,
+                ly if m1 > ly else -ly if m1 < -ly else m1,
+                lz if m2 > lz else -lz if m2 < -lz else m2)
 
     # ------------------------------------------------------------------ dynamics
-    def _derivative(self, t, s, mc, details=False):
-        """Time derivative of the 13-scalar state for the control torque ``mc`` [N m]."""
-        rx, ry, rz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = s
-        # C_LB of q_LB (body -> launch); columns are the body axes in L.
-        xx, yy, zz = qx * qx, qy * qy, qz * qz
-        xy, xz, yz = qx * qy, qx * qz, qy * qz
-        wqx, wqy, wqz = qw * qx, qw * qy, qw * qz
-        c00, c01, c02 = 1.0 - 2.0 * (yy + zz), 2.0 * (xy - wqz), 2.0 * (xz + wqy)
-        c10, c11, c12 = 2.0 * (xy + wqz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wqx)
-        c20, c21, c22 = 2.0 * (xz - wqy), 2.0 * (yz + wqx), 1.0 - 2.0 * (xx + yy)
-        # Body-frame velocity v_B = C_LB^T v_L (no wind: air velocity = inertial velocity).
-        ub = c00 * vx + c10 * vy + c20 * vz
-        vb = c01 * vx + c11 * vy + c21 * vz
-        wb = c02 * vx + c12 * vy + c22 * vz
-        ycen = ry + self._re
-        r2 = rx * rx + ycen * ycen + rz * rz
-        r = math.sqrt(r2)
-        kg = -self._mu / (r2 * r)
-        ax, ay, az = kg * rx, kg * ycen, kg * rz
-        mx = my = mz = 0.0
-        aux = None
-        if self.config.aero_enabled:
-            altitude = r - self._re
-            try:
-                rho, sound = self.atmosphere.density_sound_speed(altitude)
-            except AtmosphereRangeError as err:
-                raise PlantError(f'step {self.step_index}: {err}') from None
-            speed = math.sqrt(vx * vx + vy * vy + vz * vz)
-            alpha = math.atan2(-vb, ub)
-            beta = math.asin(max(-1.0, min(1.0, wb / speed)))
-            mach = speed / sound
-            qbar = 0.5 * rho * speed * speed
-            fx, fy, fz, mx, my, mz = self.aero.forces_moments(
-                alpha, beta, mach, qbar, speed, (wx, wy, wz))
-            inv_m = 1.0 / self.mass
-            ax += (c00 * fx + c01 * fy + c02 * fz) * inv_m
-            ay += (c10 * fx + c11 * fy + c12 * fz) * inv_m
-            az += (c20 * fx + c21 * fy + c22 * fz) * inv_m
-            if details:
-                aux = (alpha, beta, mach, qbar, altitude, speed)
-        dx, dy, dz = self.config.disturbance.torque(t)
-        jx, jy, jz = self.inertia
-        dwx = (mx + dx + mc[0] - (jz - jy) * wy * wz) / jx
-        dwy = (my + dy + mc[1] - (jx - jz) * wz * wx) / jy
-        dwz = (mz + dz + mc[2] - (jy - jx) * wx * wy) / jz
-        deriv = (vx, vy, vz, ax, ay, az,
-                 0.5 * (-qx * wx - qy * wy - qz * wz),
-                 0.5 * (qw * wx + qy * wz - qz * wy),
-                 0.5 * (qw * wy - qx * wz + qz * wx),
-                 0.5 * (qw * wz + qx * wy - qy * wx),
-                 dwx, dwy, dwz)
-        if details:
-            return deriv, aux
-        return deriv
+    def _derivative(self, t, s, mc):
+        """Time derivative of the 13-scalar state for the applied control torque ``mc``."""
+        try:
+            return self._f(t, s, mc)
+        except OutOfAtmosphere as err:
+            raise PlantError(f'step {self.step_index} (t = {t:.3f} s): {err}') from None
+
+    def _first_stage(self, mc):
+        # k1 of RK4 = the derivative at the current step; truth_lumped_terms computes the
+        # same value, so it is cached per (step, torque).
+        key = (self.step_index, mc)
+        if self._k1_cache is not None and self._k1_cache[0] == key:
+            return self._k1_cache[1]
+        k1 = self._derivative(self._time, self._state, mc)
+        self._k1_cache = (key, k1)
+        return k1
 
     def step(self, torque, dt):
         """Advance one step of ``dt`` [s] with RK4, the clamped ``torque`` held constant.
@@ -407,46 +381,59 @@ class RLVPlant:
         """
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
             raise PlantError(f'dt must be a positive finite number of seconds, got {dt!r}')
-        applied = self.clamp_torque(torque)
-        mc = tuple(applied.tolist())
-        s, t, f = self._state, self._time, self._derivative
+        mc = self.clamp_torque(torque)
+        s, t, f = self._state, self._time, self._f
         h2 = 0.5 * dt
-        k1 = f(t, s, mc)
-        k2 = f(t + h2, tuple(a + h2 * b for a, b in zip(s, k1)), mc)
-        k3 = f(t + h2, tuple(a + h2 * b for a, b in zip(s, k2)), mc)
-        k4 = f(t + dt, tuple(a + dt * b for a, b in zip(s, k3)), mc)
+        k1 = self._first_stage(mc)
+        try:
+            k2 = f(t + h2, [a + h2 * b for a, b in zip(s, k1)], mc)
+            k3 = f(t + h2, [a + h2 * b for a, b in zip(s, k2)], mc)
+            k4 = f(t + dt, [a + dt * b for a, b in zip(s, k3)], mc)
+        except OutOfAtmosphere as err:
+            raise PlantError(f'step {self.step_index} (t = {t:.3f} s): {err}') from None
         h6 = dt / 6.0
         new = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
                for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)]
-        qn = math.sqrt(new[6] ** 2 + new[7] ** 2 + new[8] ** 2 + new[9] ** 2)
-        if not qn > 0.0 or not all(math.isfinite(v) for v in new):
-            raise PlantError(f'step {self.step_index}: the state became non-finite')
-        # Renormalise the quaternion (RK4 drifts off the unit sphere by O(dt^5) per step).
-        new[6] /= qn
-        new[7] /= qn
-        new[8] /= qn
-        new[9] /= qn
+        qw, qx, qy, qz = new[6:10]
+        qn = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        if not (qn > 0.0 and math.isfinite(sum(new))):
+            raise PlantError(f'step {self.step_index} (t = {t:.3f} s): the state became '
+                             'non-finite')
+        # Renormalise the quaternion (RK4 leaves the unit sphere by O(dt^5) per step).
+        new[6:10] = qw / qn, qx / qn, qy / qn, qz / qn
         self._state = tuple(new)
-        self.applied_torque = applied
+        self._applied = mc
         self.step_index += 1
         # Time as k * dt while the step is uniform (no accumulated rounding), else summed.
-        if self._dt_uniform is None and self.step_index == 1:
+        if self.step_index == 1:
             self._dt_uniform = dt
         if self._dt_uniform == dt:
             self._time = self.step_index * dt
         else:
-            self._dt_uniform = float('nan')
+            self._dt_uniform = None
             self._time = t + dt
         self._outputs = None
         self._unwrap_euler()
 
+    @property
+    def applied_torque(self):
+        """Control torque applied over the last step (clamped) [N m], ndarray (3,)."""
+        return np.array(self._applied)
+
     def _unwrap_euler(self):
-        # Euler pitch and roll are kept continuous step to step (the paper's initial roll
-        # sits exactly at +-180 deg, where atan2 would jump by 360 deg).
-        phi, psi, gamma = frames.euler_from_quaternion(self._state[6:10])
-        self._phi_ref = phi if self._phi_ref is None else frames.unwrap_near(phi, self._phi_ref)
-        self._gamma_ref = frames.unwrap_near(gamma, self._gamma_ref)
-        self._euler = (self._phi_ref, psi, self._gamma_ref)
+        # Euler angles of C_BL = C_LB^T straight from q_LB (frames.euler_from_dcm_bl inlined).
+        # Pitch and roll are kept continuous step to step: the paper's initial roll sits
+        # exactly at +-180 deg, where atan2 would jump by 360 deg.
+        qw, qx, qy, qz = self._state[6:10]
+        sin_psi = -2.0 * (qx * qz - qw * qy)
+        psi = math.asin(1.0 if sin_psi > 1.0 else -1.0 if sin_psi < -1.0 else sin_psi)
+        phi = math.atan2(2.0 * (qx * qy + qw * qz), 1.0 - 2.0 * (qy * qy + qz * qz))
+        gamma = math.atan2(2.0 * (qy * qz + qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
+        if self._phi_ref is not None:
+            phi += TWO_PI * round((self._phi_ref - phi) / TWO_PI)
+        gamma += TWO_PI * round((self._gamma_ref - gamma) / TWO_PI)
+        self._phi_ref, self._gamma_ref = phi, gamma
+        self._euler = (phi, psi, gamma)
 
     # ------------------------------------------------------------------ outputs
     def outputs(self):
@@ -455,34 +442,73 @@ class RLVPlant:
             self._outputs = self._compute_outputs()
         return self._outputs
 
-    def _flight_condition(self):
-        s = self._state
-        position, velocity = s[0:3], s[3:6]
-        altitude = frames.norm((s[0], s[1] + self._re, s[2])) - self._re
-        speed = frames.norm(velocity)
-        rho, sound = self.atmosphere.density_sound_speed(altitude)
-        return position, velocity, altitude, speed, rho, sound
-
     def _compute_outputs(self):
         s = self._state
-        position, velocity, altitude, speed, rho, sound = self._flight_condition()
-        q_lb = s[6:10]
+        re = self._re
+        position, velocity, q_lb = s[0:3], s[3:6], s[6:10]
+        up = (s[0], s[1] + re, s[2])
+        radius = frames.norm(up)
+        up = (up[0] / radius, up[1] / radius, up[2] / radius)
+        altitude = radius - re
+        speed = frames.norm(velocity)
+        try:
+            rho, sound = self.atmosphere.density_sound_speed(altitude)
+        except AtmosphereRangeError as err:
+            raise PlantError(f'step {self.step_index}: {err}') from None
         c_lb = frames.dcm_from_quaternion(q_lb)
         v_b = frames.mat_vec(frames.transpose(c_lb), velocity)
-        alpha, beta, _ = frames.aero_angles(v_b)
+        alpha = math.atan2(-v_b[1], v_b[0])
+        beta = math.asin(max(-1.0, min(1.0, v_b[2] / speed)))
         phi, psi, gamma = self._euler
+        # Local frame: x_h = launch x projected on the horizontal, z_h = x_h x up.
+        x_h = frames.unit((1.0 - up[0] * up[0], -up[0] * up[1], -up[0] * up[2]))
+        z_h = frames.cross(x_h, up)
+        v_up = frames.dot(velocity, up)
+        theta = math.asin(max(-1.0, min(1.0, v_up / speed)))
+        heading = math.atan2(-frames.dot(velocity, z_h), frames.dot(velocity, x_h))
+        x_v = (velocity[0] / speed, velocity[1] / speed, velocity[2] / speed)
+        along = v_up / speed
+        y_v = frames.unit((up[0] - along * x_v[0], up[1] - along * x_v[1],
+                           up[2] - along * x_v[2]))
+        z_v = frames.cross(x_v, y_v)
+        lift_l = frames.mat_vec(c_lb, (math.sin(alpha), math.cos(alpha), 0.0))
+        bank = math.atan2(frames.dot(lift_l, z_v), frames.dot(lift_l, y_v))
         return PlantOutputs(
             step=self.step_index, time=self._time,
-            attitude=np.array([alpha, beta, gamma]),
+            attitude=np.array((alpha, beta, gamma)),
             angular_velocity=np.array(s[10:13]),
-            euler_angles=np.array([phi, psi, gamma]),
+            euler_angles=np.array((phi, psi, gamma)),
             position_L=np.array(position), velocity_L=np.array(velocity),
             velocity_B=np.array(v_b), orientation_q_LB=np.array(q_lb),
             mach=speed / sound, dynamic_pressure=0.5 * rho * speed * speed,
-            altitude=altitude, speed=speed,
-            flight_path_angle=frames.flight_path_angle(velocity, position, self._re),
-            heading=frames.heading_angle(velocity, position, self._re),
-            bank_angle=frames.bank_angle(c_lb, alpha, beta, velocity, position, self._re))
+            altitude=altitude, speed=speed, flight_path_angle=theta, heading=heading,
+            bank_angle=bank)
+
+    def _attitude_rate(self, mc):
+        # Analytic dOmega/dt, domega/dt (tuples) for the applied torque mc.
+        s = self._state
+        deriv = self._first_stage(mc)
+        c_bl = frames.transpose(frames.dcm_from_quaternion(s[6:10]))
+        omega = s[10:13]
+        v_b = frames.mat_vec(c_bl, s[3:6])
+        a_b = frames.mat_vec(c_bl, deriv[3:6])
+        w_x_v = frames.cross(omega, v_b)
+        dv_b = (a_b[0] - w_x_v[0], a_b[1] - w_x_v[1], a_b[2] - w_x_v[2])
+        # alpha = atan2(w, u) with u = v_Bx, w = -v_By.
+        u, w = v_b[0], -v_b[1]
+        d_alpha = (-u * dv_b[1] - w * dv_b[0]) / (u * u + w * w)
+        # beta = asin(v_Bz / V).
+        speed2 = frames.dot(v_b, v_b)
+        speed = math.sqrt(speed2)
+        d_speed = frames.dot(v_b, dv_b) / speed
+        cos_beta = math.sqrt(max(0.0, 1.0 - v_b[2] * v_b[2] / speed2))
+        d_beta = (dv_b[2] / speed - v_b[2] * d_speed / speed2) / cos_beta
+        # gamma = atan2(C_BL[1][2], C_BL[2][2]) with dC_BL/dt = -[omega x] C_BL: the third
+        # column of dC_BL/dt is -omega x (third column of C_BL).
+        n12, n22 = c_bl[1][2], c_bl[2][2]
+        dcol = frames.cross(omega, (c_bl[0][2], n12, n22))
+        d_gamma = (n22 * -dcol[1] - n12 * -dcol[2]) / (n12 * n12 + n22 * n22)
+        return (d_alpha, d_beta, d_gamma), deriv[10:13]
 
     def attitude_rate(self, torque=(0.0, 0.0, 0.0)):
         """Analytic ``dOmega/dt`` and ``domega/dt`` at the current state for ``torque``.
@@ -496,53 +522,47 @@ class RLVPlant:
         tuple of ndarray
             ``(dOmega_dt, domega_dt)``.
         """
-        mc = tuple(self.clamp_torque(torque).tolist())
-        s = self._state
-        deriv = self._derivative(self._time, s, mc)
-        c_lb = frames.dcm_from_quaternion(s[6:10])
-        c_bl = frames.transpose(c_lb)
-        omega = s[10:13]
-        v_b = frames.mat_vec(c_bl, s[3:6])
-        a_b = frames.mat_vec(c_bl, deriv[3:6])
-        w_x_v = frames.cross(omega, v_b)
-        dv_b = tuple(a - c for a, c in zip(a_b, w_x_v))
-        u, w = v_b[0], -v_b[1]
-        d_alpha = (u * -dv_b[1] - w * dv_b[0]) / (u * u + w * w)
-        speed = frames.norm(v_b)
-        d_speed = frames.dot(v_b, dv_b) / speed
-        cos_beta = math.sqrt(max(0.0, 1.0 - (v_b[2] / speed) ** 2))
-        d_beta = (dv_b[2] / speed - v_b[2] * d_speed / speed ** 2) / cos_beta
-        # dC_BL/dt = -[omega x] C_BL, column by column: dC[:, j] = -omega x C[:, j].
-        col1 = (c_bl[0][1], c_bl[1][1], c_bl[2][1])
-        col2 = (c_bl[0][2], c_bl[1][2], c_bl[2][2])
-        dcol2 = frames.cross(omega, col2)
-        d12, d22 = -dcol2[1], -dcol2[2]
-        del col1
-        n12, n22 = c_bl[1][2], c_bl[2][2]
-        d_gamma = (n22 * d12 - n12 * d22) / (n12 * n12 + n22 * n22)
-        return np.array([d_alpha, d_beta, d_gamma]), np.array(deriv[10:13])
+        d_att, d_omega = self._attitude_rate(self.clamp_torque(torque))
+        return np.array(d_att), np.array(d_omega)
 
     def truth_lumped_terms(self, torque):
         """True lumped terms of the COM (eq. 3) at the current step for ``torque`` [N m].
 
         ``Df_true = dOmega/dt - R omega``; ``Dd_true = domega/dt - J0^-1 Phi J0 omega
-        - J0^-1 M`` with M the clamped (applied) torque and J0 the nominal inertia.
+        - J0^-1 M`` with M the clamped (applied) torque and J0 the nominal inertia
+        (R and Phi as in ``rlv_common.core.com_model``).
 
         Returns
         -------
         tuple of ndarray
             ``(df_true, dd_true)``, shape (3,) each.
         """
-        applied = self.clamp_torque(torque)
-        d_attitude, d_omega = self.attitude_rate(applied)
-        out = self.outputs()
-        alpha, beta, gamma = out.attitude
-        psi = out.euler_angles[1]
-        omega = out.angular_velocity
-        df_true = d_attitude - attitude_kinematics_matrix(alpha, beta, gamma, psi) @ omega
-        j0 = np.array(self.inertia_nominal)
-        dd_true = d_omega - gyroscopic_acceleration(j0, omega) - applied / j0
+        mc = self.clamp_torque(torque)
+        (da, db, dg), (dwx, dwy, dwz) = self._attitude_rate(mc)
+        s = self._state
+        wx, wy, wz = s[10:13]
+        alpha, beta = self._aero_angles()
+        _, psi, gamma = self._euler
+        # R omega, eq. (3).
+        tb, tp = math.tan(beta), math.tan(psi)
+        sa, ca = math.sin(alpha), math.cos(alpha)
+        r_omega = (-tb * ca * wx + tb * sa * wy + wz,
+                   sa * wx + ca * wy,
+                   wx + tp * (math.sin(gamma) * wy + math.cos(gamma) * wz))
+        # J0^-1 Phi J0 omega = -J0^-1 (omega x J0 omega), eq. (3).
+        jx, jy, jz = self.inertia_nominal
+        gyro = (-(jz - jy) * wy * wz / jx, -(jx - jz) * wz * wx / jy, -(jy - jx) * wx * wy / jz)
+        df_true = np.array((da - r_omega[0], db - r_omega[1], dg - r_omega[2]))
+        dd_true = np.array((dwx - gyro[0] - mc[0] / jx, dwy - gyro[1] - mc[1] / jy,
+                            dwz - gyro[2] - mc[2] / jz))
         return df_true, dd_true
+
+    def _aero_angles(self):
+        s = self._state
+        v_b = frames.mat_vec(frames.transpose(frames.dcm_from_quaternion(s[6:10])), s[3:6])
+        alpha = math.atan2(-v_b[1], v_b[0])
+        beta = math.asin(max(-1.0, min(1.0, v_b[2] / frames.norm(v_b))))
+        return alpha, beta
 
 
 def initial_state(config):
