@@ -24,6 +24,7 @@ import math
 import os
 
 import matplotlib
+import numpy as np
 
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402 - the backend must be chosen first
@@ -129,15 +130,17 @@ def plot_torque(series, outdir, title, torque_limit=None):
     """Fig. 8: control torque (saturated), the unsaturated demand and the actuator limit."""
     fig, axes = _three_axes(title)
     t = series['t']
-    for ax, name, demand, axis in zip(axes, tsc.TORQUE_COLUMNS, tsc.TORQUE_DEMAND_COLUMNS,
-                                      AXIS_LABELS):
+    limits = (np.broadcast_to(np.asarray(torque_limit, dtype=float), (3,))
+              if torque_limit is not None else (None, None, None))
+    for ax, name, demand, axis, limit in zip(axes, tsc.TORQUE_COLUMNS,
+                                             tsc.TORQUE_DEMAND_COLUMNS, AXIS_LABELS, limits):
         if series.has_data(demand):
             ax.plot(t, series[demand], color='0.7', lw=0.8, label='demand')
         ax.plot(t, series[name], lw=1.0, label='applied')
-        if torque_limit:
+        if limit is not None and np.isfinite(limit):
             for sign in (1.0, -1.0):
-                ax.axhline(sign * torque_limit, color='r', ls=':', lw=0.8)
-            ax.set_ylim(-1.5 * torque_limit, 1.5 * torque_limit)
+                ax.axhline(sign * limit, color='r', ls=':', lw=0.8)
+            ax.set_ylim(-1.5 * limit, 1.5 * limit)
         ax.set_ylabel(f'$M_{axis}$ [N m]')
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc='best')
