@@ -34,7 +34,7 @@ from .super_twisting import InnerControllerGains, OuterControllerGains
 
 # Documented defaults of the free quantities (docs/controllers.md, "Gain checker").
 DEFAULTS = {
-    'varpi_1': 1.0,   # bound of ||d(Delta f)/dt|| [rad/s^2] (SISO test of Sec. V: |d cos t/dt| <= 1)
+    'varpi_1': 1.0,   # bound of ||d(Delta f)/dt|| [rad/s^2] (Sec. V SISO: |d cos t/dt| <= 1)
     'varpi_2': 1.0,   # bound of the inner lumped-disturbance derivative [rad/s^3]
     'delta_1': 0.1,   # Theorem 2: ||v|| <= delta_1 ||s_Omega|| [1/s]
     'delta_2': 0.1,   # same bound for the inner loop [1/s]
@@ -249,7 +249,7 @@ def check_param_blocks(blocks, observer=None):
     for block, varpi_name in (('outer_observer', 'varpi_1'), ('inner_observer', 'varpi_2')):
         params = merged[block]
         if selected in ('seso', 'both'):
-            gains = SESOGains.from_params({k: v for k, v in params.items()}, prefix='seso.')
+            gains = SESOGains.from_params(params, prefix='seso.')
             rows += seso_conditions(block, gains, settings[varpi_name], varpi_name)
         if selected in ('steso', 'both'):
             rows += steso_conditions(block, STESOGains.from_params(params, prefix='steso.'))
