@@ -423,7 +423,8 @@ def execute(run, bag_dir):
                     'stall_timeout': args.stall_timeout}
     node_extra = {
         topics.PLANT: {'expected_nodes': expected, 'latency_report': latency_path,
-                       'startup_timeout': args.startup_timeout},
+                       'startup_timeout': args.startup_timeout,
+                       'flow_control_topic': topics.MONITOR_PROGRESS},
         topics.MONITOR: {'output': rows_path},
     }
     params_file = write_params_file(os.path.join(run.run_dir, 'params.yaml'), spec,

@@ -25,7 +25,7 @@ from rlv_common.core.timebase import dt_to_ns, NS_PER_S
 from rlv_common.lockstep import LOCKSTEP, MODES, Watchdog
 from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
 from rlv_common.node_main import ParameterValueError
-from rlv_common.qos import DATA_QOS
+from rlv_common.qos import DATA_QOS, LAGGING_QOS
 
 # topic -> the three STANDARD_COLUMNS its vector fills.
 VECTOR_COLUMNS = {
@@ -48,6 +48,7 @@ VECTOR_COLUMNS = {
 # The unsaturated torque is a diagnostic the controller may not provide (NaN allowed).
 NAN_ALLOWED = (topics.TORQUE_DEMAND,)
 PROGRESS_TAG = 'RLV_PROGRESS'
+ACK_EVERY = 20  # rows between two flow-control messages to the plant
 
 
 class MonitorNode(GraphNode):
@@ -84,11 +85,15 @@ class MonitorNode(GraphNode):
         for bit, (topic, names) in enumerate(VECTOR_COLUMNS.items()):
             first = index[names[0]]
             self.create_subscription(Vector3Stamped, topic, self._vector_callback(
-                topic, first, 1 << bit, topic in NAN_ALLOWED), DATA_QOS)
+                topic, first, 1 << bit, topic in NAN_ALLOWED), LAGGING_QOS)
         self._odometry_bit = 1 << len(VECTOR_COLUMNS)
         self._pos = index[tsc.POSITION_COLUMNS[0]]
         self._vel = index[tsc.VELOCITY_COLUMNS[0]]
-        self.create_subscription(Odometry, topics.ODOMETRY, self._on_odometry, DATA_QOS)
+        self.create_subscription(Odometry, topics.ODOMETRY, self._on_odometry, LAGGING_QOS)
+        self._progress_pub = self.create_publisher(Vector3Stamped, topics.MONITOR_PROGRESS,
+                                                   DATA_QOS)
+        self._progress_msg = Vector3Stamped()
+        self._acked = 0
         self._watchdog = Watchdog(self.stall_timeout)
         self._started = False
         self._t0 = None
@@ -144,6 +149,13 @@ class MonitorNode(GraphNode):
         while self.complete < self.steps and masks[self.complete] == full:
             self.complete += 1
         self._watchdog.kick()
+        if self.complete - self._acked >= ACK_EVERY or self.complete >= self.steps:
+            self._acked = self.complete
+            msg = self._progress_msg
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(
+                self.complete * self.dt_ns, NS_PER_S)
+            msg.vector.x = float(self.complete)
+            self._progress_pub.publish(msg)
         if self.complete >= self.steps:
             self.save()
             self._progress()

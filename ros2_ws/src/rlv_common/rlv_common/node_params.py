@@ -25,7 +25,7 @@ DEFAULTS_FILE = 'paper.yaml'
 # Shared keys of the /** block and the node graph's own keys are declared by the nodes.
 GRAPH_KEYS = ('dt', 'mode', 'use_sim_time', 'duration', 'stall_timeout', 'startup_timeout',
               'expected_nodes', 'latency_report', 'clock_decimation', 'loop', 'output',
-              'progress_period')
+              'progress_period', 'flow_control_topic', 'max_lead_steps')
 
 DESCRIPTIONS = {
     'law': 'control law: proposed (eqs. 24/41) or compared (law of [1])',
@@ -99,7 +99,8 @@ def declare_core_parameters(node, defaults=None, prefixes=None, exclude=GRAPH_KE
         defaults = default_block(node.get_name())
     given = _given_keys(node)
     names = [name for name in {**defaults, **given}
-             if name not in exclude and not name.startswith('qos_overrides')
+             if name not in exclude and not node.has_parameter(name)
+             and not name.startswith('qos_overrides')
              and (prefixes is None or name.startswith(tuple(prefixes)))]
     flat = {}
     for name in sorted(names):

@@ -21,6 +21,17 @@ DATA_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
+# Subscriptions of nodes off the critical path that may lag the lockstep graph (the monitor):
+# a deep reader queue; the plant never leads the monitor by more than MAX_LEAD_STEPS steps
+# (flow control on /rlv/monitor/progress), so this queue never overflows.
+MAX_LEAD_STEPS = 500
+LAGGING_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=4 * MAX_LEAD_STEPS,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
 CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=1,

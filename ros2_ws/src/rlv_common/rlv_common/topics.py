@@ -37,6 +37,7 @@ TORQUE_COMMAND = '/rlv/control/torque_command'
 TORQUE_DEMAND = '/rlv/control/torque_demand'
 OUTER_TRUTH = '/rlv/truth/outer_disturbance'
 INNER_TRUTH = '/rlv/truth/inner_disturbance'
+MONITOR_PROGRESS = '/rlv/monitor/progress'
 
 VECTOR = 'geometry_msgs/msg/Vector3Stamped'
 
@@ -80,6 +81,8 @@ TOPICS = (
     TopicInfo(OUTER_TRUTH, VECTOR, 'Df_true = dOmega/dt - R omega', 'rad/s', PLANT, ()),
     TopicInfo(INNER_TRUTH, VECTOR, 'Dd_true = domega/dt - J0^-1 Phi J0 omega - J0^-1 M',
               'rad/s^2', PLANT, ()),
+    TopicInfo(MONITOR_PROGRESS, VECTOR, 'flow control: stamp = first step whose row is not '
+              'complete yet; x = rows complete (every 20 rows)', 's, -', MONITOR, (PLANT,)),
 )
 
 TOPIC_INFO = {info.name: info for info in TOPICS}

@@ -30,7 +30,7 @@ from rlv_common.lockstep import check_mode, LOCKSTEP, Watchdog
 from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
 from rlv_common.node_main import ParameterValueError
 from rlv_common.node_params import build_core, declare_core_parameters
-from rlv_common.qos import CLOCK_QOS, DATA_QOS
+from rlv_common.qos import CLOCK_QOS, DATA_QOS, MAX_LEAD_STEPS
 
 # Inputs the pipeline needs before step 0 can complete (a publisher each).
 PIPELINE_TOPICS = (topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE,
@@ -69,6 +69,10 @@ class PlantNode(GraphNode):
         self._make_publishers()
         self.create_subscription(Vector3Stamped, topics.TORQUE_COMMAND, self._on_torque,
                                  DATA_QOS)
+        self._acked_step = 0
+        self._blocked = False
+        if self.flow_topic:
+            self.create_subscription(Vector3Stamped, self.flow_topic, self._on_flow, DATA_QOS)
         self._startup_deadline = time.monotonic() + self.startup_timeout
         self._watchdog = Watchdog(self.stall_timeout)
         self._startup_timer = self.create_wall_timer(0.02, self._try_start)
@@ -105,6 +109,14 @@ class PlantNode(GraphNode):
             'nodes that must be in the graph before step 0'))
         self.latency_report = self.declare(
             'latency_report', '', 'real time: write the latency/deadline report JSON here')
+        self.flow_topic = self.declare(
+            'flow_control_topic', '', 'lockstep: never lead the node publishing this '
+            'progress topic (the monitor) by more than max_lead_steps ("" = off)')
+        self.max_lead = int(self.declare('max_lead_steps', MAX_LEAD_STEPS,
+                                         'lockstep: flow-control window [steps]'))
+        if self.max_lead < 1:
+            raise ParameterValueError(f'{self.get_name()}: parameter max_lead_steps must be '
+                                      '>= 1')
         self.clock_every = int(self.declare(
             'clock_decimation', 1, 'publish /clock every N steps (1: every step)'))
         if self.clock_every < 1:
@@ -211,8 +223,19 @@ class PlantNode(GraphNode):
             self.finish(f'flight complete: {self.steps} steps ({self.steps * self.dt:g} s) in '
                         f'{time.perf_counter() - self.t_start:.2f} s wall')
             return
-        self.publish_state()
+        if self.flow_topic and self.k - self._acked_step > self.max_lead:
+            self._blocked = True  # publish state k once the monitor caught up
+        else:
+            self.publish_state()
         self._publish_truth(stamp_k, truth)
+
+    def _on_flow(self, msg):
+        stamp = msg.header.stamp
+        self._acked_step = (stamp.sec * NS_PER_S + stamp.nanosec) // self.dt_ns
+        self._watchdog.kick()  # the monitor is alive and catching up
+        if self._blocked and self.k - self._acked_step <= self.max_lead:
+            self._blocked = False
+            self.publish_state()
 
     def _reject(self, step_ns, torque):
         self.rejected += 1
@@ -244,7 +267,10 @@ class PlantNode(GraphNode):
     def _check_progress(self):
         if not self.started or self.done or self.mode != LOCKSTEP:
             return
-        if self._watchdog.expired():
+        if self._watchdog.expired() and self._blocked:
+            self.fail(f'no progress for {self.stall_timeout:g} s at step {self.k}: waiting for '
+                      f'{self.flow_topic} (rows complete: {self._acked_step})', EXIT_STALLED)
+        elif self._watchdog.expired():
             nodes, missing = self.missing_inputs()
             self.fail(f'no progress for {self.stall_timeout:g} s at step {self.k} '
                       f'(t = {self.k * self.dt:.2f} s): no {topics.TORQUE_COMMAND} stamped '
