@@ -1,4 +1,6 @@
 """Super-twisting laws (24)/(41) corrected, the compared law, anti-windup, rate-command rate."""
+import array
+
 import numpy as np
 import pytest
 
@@ -244,6 +246,9 @@ def test_gains_from_params():
     assert gains.inertia == J0
     assert InnerControllerGains.from_params(
         {**inner, 'torque_limit': [float('inf')] * 3}).torque_limit == (float('inf'),) * 3
+    # rclpy returns double-array parameters as array.array('d').
+    from_ros = InnerControllerGains.from_params({**inner, 'inertia': array.array('d', J0)})
+    assert from_ros.inertia == J0
 
 
 @pytest.mark.parametrize('key, value, match', [

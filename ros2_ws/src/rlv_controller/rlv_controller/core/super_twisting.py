@@ -32,6 +32,7 @@ Decisions (docs/controllers.md):
   when its increment would drive the unsaturated torque further into saturation.
 * ``law='compared'`` replaces the fast-terminal surface by ``s = e`` (compared.py).
 """
+import array
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,6 +125,9 @@ def _vector_param(params, key, where, allow_inf=False):
     if key not in params:
         raise ParamFileError(f'missing parameter {label}')
     value = params[key]
+    # rclpy hands double arrays over as array.array('d'); YAML gives lists.
+    if isinstance(value, (array.array, np.ndarray)):
+        value = value.tolist()
     if not isinstance(value, (list, tuple)) or len(value) != 3 or any(
             isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
         raise ParamFileError(f'parameter {label} must be a list of 3 numbers, got {value!r}')
