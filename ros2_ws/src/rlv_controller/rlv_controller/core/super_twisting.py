@@ -131,11 +131,11 @@ def _vector_param(params, key, where, allow_inf=False):
     if not isinstance(value, (list, tuple)) or len(value) != 3 or any(
             isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
         raise ParamFileError(f'parameter {label} must be a list of 3 numbers, got {value!r}')
-    array = np.asarray(value, dtype=float)
-    finite_ok = np.all(np.isfinite(array) | (allow_inf & np.isposinf(array)))
-    if np.any(np.isnan(array)) or not finite_ok or np.any(array <= 0.0):
+    values = np.asarray(value, dtype=float)
+    finite_ok = np.all(np.isfinite(values) | (allow_inf & np.isposinf(values)))
+    if np.any(np.isnan(values)) or not finite_ok or np.any(values <= 0.0):
         raise ParamFileError(f'parameter {label} must hold 3 values > 0, got {value!r}')
-    return tuple(float(v) for v in array)
+    return tuple(float(v) for v in values)
 
 
 def _bool_param(params, key, where, default):
