@@ -230,8 +230,8 @@ def plot_comparison(series_by_label, outdir, name='comparison', title=''):
     for run_label, series in series_by_label.items():
         t = series['t']
         errors = _tracking_error_deg(series)
-        for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
-            axes[j, 0].plot(t, series[name] * DEG, lw=1.0, label=run_label)
+        for j, column in enumerate(tsc.ATTITUDE_COLUMNS):
+            axes[j, 0].plot(t, series[column] * DEG, lw=1.0, label=run_label)
             axes[j, 1].plot(t, errors[:, j], lw=0.8, label=run_label)
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
