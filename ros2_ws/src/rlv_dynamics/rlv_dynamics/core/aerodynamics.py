@@ -24,7 +24,7 @@ eq. (1), read as in the design notes (errata of eq. (1)), with c for the pitch c
 
 ``C_m,eff`` is the pitching moment the plant sees (``pitch_trim.mode`` of the vehicle file):
 ``schedule``: ``Cm(alpha, M) - (1 - f) Cm_trim(M)`` with ``Cm_trim`` = Cm on the trim
-schedule ``alpha_trim(M)``, tabulated at the Mach nodes and linear in Mach between them (the
+schedule ``alpha_trim(M)``, tabulated every 0.1 Mach and linear in Mach between (the
 flaps trim the vehicle on the schedule; the fraction ``f`` of the trim moment is left
 over); ``untrimmed``: ``Cm``; ``none``: 0.
 """
@@ -36,6 +36,7 @@ import os
 from rlv_dynamics.core.vehicle import VehicleFileError
 
 DEG = math.pi / 180.0
+TRIM_TABLE_STEP = 0.1  # Mach, spacing of the trim-moment table
 
 
 class CoefficientTable:
@@ -83,10 +84,11 @@ def locate(grid, x):
 
 def bilinear(values, i, fa, j, fm):
     """Bilinear interpolation in cell (i, j) with fractions (fa, fm)."""
+    # Weighted form: exact node values at fractions 0 and 1.
     row0, row1 = values[i], values[i + 1]
-    low = row0[j] + fm * (row0[j + 1] - row0[j])
-    high = row1[j] + fm * (row1[j + 1] - row1[j])
-    return low + fa * (high - low)
+    low = (1.0 - fm) * row0[j] + fm * row0[j + 1]
+    high = (1.0 - fm) * row1[j] + fm * row1[j + 1]
+    return (1.0 - fa) * low + fa * high
 
 
 def load_coefficient_tables(path, names):
@@ -126,7 +128,7 @@ def load_coefficient_tables(path, names):
 def interp1(grid, values, x):
     """Piecewise-linear interpolation, clamped at the ends."""
     i, f = locate(grid, x)
-    return values[i] + f * (values[i + 1] - values[i])
+    return (1.0 - f) * values[i] + f * values[i + 1]
 
 
 def merged_node_table(tables, extra_mach=()):
@@ -191,11 +193,16 @@ class AeroModel:
         self._trim_keep = 1.0 - v.untrimmed_fraction
         self._trim_grid = tuple(v.trim_mach)
         self._trim_alpha_deg = tuple(a / DEG for a in v.trim_alpha)
-        # Trim moment table: Cm on the trim schedule at the Mach nodes of the Cm table and of
-        # the schedule, linear in Mach in between (a flap trim table; docs/plant.md sec. 5).
+        # Trim moment table: Cm on the trim schedule at the Mach nodes of the Cm table, of
+        # the schedule and every TRIM_TABLE_STEP in the schedule's range, linear in Mach in
+        # between (a flap trim table; docs/plant.md sec. 5).
         cm_table = self.tables['pitch_moment']
         if self._mode == 'schedule':
-            self.trim_mach_nodes = tuple(sorted(set(cm_table.mach) | set(self._trim_grid)))
+            lo, hi = self._trim_grid[0], self._trim_grid[-1]
+            fine = {round(lo + k * TRIM_TABLE_STEP, 9)
+                    for k in range(int((hi - lo) / TRIM_TABLE_STEP) + 1)}
+            self.trim_mach_nodes = tuple(sorted(set(cm_table.mach) | set(self._trim_grid)
+                                                | fine))
             self.trim_cm_nodes = tuple(
                 cm_table.value(interp1(self._trim_grid, self._trim_alpha_deg, m), m)
                 for m in self.trim_mach_nodes)

@@ -5,8 +5,9 @@ Executive summary
 The table ``data/us76_atmosphere.csv`` (geometric altitude 0-81 km every 100 m, natural log
 of the density and the speed of sound) was built ONCE from the ``ambiance`` package
 (``python -m rlv_dynamics.core.atmosphere --build``); the runtime reads only the CSV.
-Between nodes, ``ln(rho)`` and ``a`` are interpolated linearly: the error against ambiance is
-below 1e-5 relative (the curvature of ``ln(rho)`` is ~2e-9 m^-2, see docs/plant.md sec. 4).
+Between nodes, ``ln(rho)`` and ``a`` are interpolated linearly: against ambiance the largest
+relative error is 4.0e-4 (density) and 2.0e-4 (speed of sound), at the layer boundaries where
+the temperature gradient jumps between nodes; elsewhere it is ~1e-6 (docs/plant.md sec. 4).
 
 Assumptions and limitations: geometric altitude above the spherical Earth of the plant.
 Above the table's top (81 km, the limit of ambiance) the density is extrapolated with the
