@@ -255,3 +255,34 @@ def test_set_attitude_and_reset():
         plant.set_attitude((0, 0, 0, 0))
     out = plant.reset()
     assert out.attitude[0] == pytest.approx(51.2452 * DEG)
+
+
+def test_outputs_match_frames_functions():
+    """The inlined output angles equal the readable frames.* functions at random states."""
+    plant = RLVPlant()
+    rng = np.random.default_rng(8)
+    re = plant.config.earth_radius
+    for _ in range(20):
+        plant.reset()
+        s = list(plant.state)
+        s[0:3] = rng.uniform([-4e5, 2e4, -4e5], [4e5, 5e4, 4e5])
+        q = rng.normal(size=4)
+        plant.set_attitude(q / np.linalg.norm(q), rng.uniform(-0.1, 0.1, 3))
+        plant._state = (*s[0:3], *plant._state[3:])
+        plant._outputs = None
+        out = plant.outputs()
+        c_lb = frames.dcm_from_quaternion(out.orientation_q_LB)
+        alpha, beta, speed = frames.aero_angles(frames.mat_vec(frames.transpose(c_lb),
+                                                               out.velocity_L))
+        assert out.attitude[:2] == pytest.approx((alpha, beta), abs=1e-12)
+        assert out.speed == pytest.approx(speed, rel=1e-14)
+        v, r = out.velocity_L, out.position_L
+        assert out.flight_path_angle == pytest.approx(frames.flight_path_angle(v, r, re),
+                                                      abs=1e-12)
+        assert out.heading == pytest.approx(frames.heading_angle(v, r, re), abs=1e-12)
+        assert out.bank_angle == pytest.approx(frames.bank_angle(c_lb, alpha, beta, v, r, re),
+                                               abs=1e-12)
+        euler = frames.euler_from_quaternion(out.orientation_q_LB)
+        assert out.euler_angles[1] == pytest.approx(euler[1], abs=1e-12)
+        assert frames.unwrap_near(euler[2], out.euler_angles[2]) == pytest.approx(
+            out.euler_angles[2], abs=1e-12)

@@ -280,7 +280,10 @@ class AeroModel:
         damp = v.damping
         kb = v.span / (2.0 * speed) * sc['damping']
         kc = v.chord / (2.0 * speed) * sc['damping']
-        mx = qs * v.span * sc['roll'] * (cl_b * beta_u + kb * (damp['Clp'] * wx - damp['Clr'] * wy))
-        my = -qs * v.span * sc['yaw'] * (cn_b * beta_u + kb * (damp['Cnp'] * wx - damp['Cnr'] * wy))
+        # conventional p = wx, r = -wy; yaw moment N (nose right) = -My
+        roll = cl_b * beta_u + kb * (damp['Clp'] * wx - damp['Clr'] * wy)
+        yaw = cn_b * beta_u + kb * (damp['Cnp'] * wx - damp['Cnr'] * wy)
+        mx = qs * v.span * sc['roll'] * roll
+        my = -qs * v.span * sc['yaw'] * yaw
         mz = qs * v.chord * (sc['pitch'] * cm_eff + kc * damp['Cmq'] * wz)
         return fx, fy, fz, mx, my, mz

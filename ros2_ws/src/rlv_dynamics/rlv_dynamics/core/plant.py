@@ -443,72 +443,102 @@ class RLVPlant:
         return self._outputs
 
     def _compute_outputs(self):
+        # Plain math on scalars (this runs every step): frames.* written out.
         s = self._state
         re = self._re
-        position, velocity, q_lb = s[0:3], s[3:6], s[6:10]
-        up = (s[0], s[1] + re, s[2])
-        radius = frames.norm(up)
-        up = (up[0] / radius, up[1] / radius, up[2] / radius)
+        rx, ry, rz, vx, vy, vz, qw, qx, qy, qz = s[0:10]
+        sqrt, atan2, asin = math.sqrt, math.atan2, math.asin
+        ux, uy, uz = rx, ry + re, rz
+        radius = sqrt(ux * ux + uy * uy + uz * uz)
+        ux, uy, uz = ux / radius, uy / radius, uz / radius        # local up
         altitude = radius - re
-        speed = frames.norm(velocity)
+        speed = sqrt(vx * vx + vy * vy + vz * vz)
         try:
             rho, sound = self.atmosphere.density_sound_speed(altitude)
         except AtmosphereRangeError as err:
             raise PlantError(f'step {self.step_index}: {err}') from None
-        c_lb = frames.dcm_from_quaternion(q_lb)
-        v_b = frames.mat_vec(frames.transpose(c_lb), velocity)
-        alpha = math.atan2(-v_b[1], v_b[0])
-        beta = math.asin(max(-1.0, min(1.0, v_b[2] / speed)))
+        c00, c01, c02 = 1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy - qw * qz), \
+            2.0 * (qx * qz + qw * qy)
+        c10, c11, c12 = 2.0 * (qx * qy + qw * qz), 1.0 - 2.0 * (qx * qx + qz * qz), \
+            2.0 * (qy * qz - qw * qx)
+        c20, c21, c22 = 2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx), \
+            1.0 - 2.0 * (qx * qx + qy * qy)
+        v_b = (c00 * vx + c10 * vy + c20 * vz, c01 * vx + c11 * vy + c21 * vz,
+               c02 * vx + c12 * vy + c22 * vz)
+        alpha = atan2(-v_b[1], v_b[0])
+        sin_beta = v_b[2] / speed
+        beta = asin(1.0 if sin_beta > 1.0 else -1.0 if sin_beta < -1.0 else sin_beta)
         phi, psi, gamma = self._euler
         # Local frame: x_h = launch x projected on the horizontal, z_h = x_h x up.
-        x_h = frames.unit((1.0 - up[0] * up[0], -up[0] * up[1], -up[0] * up[2]))
-        z_h = frames.cross(x_h, up)
-        v_up = frames.dot(velocity, up)
-        theta = math.asin(max(-1.0, min(1.0, v_up / speed)))
-        heading = math.atan2(-frames.dot(velocity, z_h), frames.dot(velocity, x_h))
-        x_v = (velocity[0] / speed, velocity[1] / speed, velocity[2] / speed)
-        along = v_up / speed
-        y_v = frames.unit((up[0] - along * x_v[0], up[1] - along * x_v[1],
-                           up[2] - along * x_v[2]))
-        z_v = frames.cross(x_v, y_v)
-        lift_l = frames.mat_vec(c_lb, (math.sin(alpha), math.cos(alpha), 0.0))
-        bank = math.atan2(frames.dot(lift_l, z_v), frames.dot(lift_l, y_v))
+        hx, hy, hz = 1.0 - ux * ux, -ux * uy, -ux * uz
+        hn = sqrt(hx * hx + hy * hy + hz * hz)
+        hx, hy, hz = hx / hn, hy / hn, hz / hn
+        zx, zy, zz = hy * uz - hz * uy, hz * ux - hx * uz, hx * uy - hy * ux
+        v_up = vx * ux + vy * uy + vz * uz
+        sin_theta = v_up / speed
+        theta = asin(1.0 if sin_theta > 1.0 else -1.0 if sin_theta < -1.0 else sin_theta)
+        heading = atan2(-(vx * zx + vy * zy + vz * zz), vx * hx + vy * hy + vz * hz)
+        # Bank: lift axis (body [sin a, cos a, 0]) about the velocity from the vertical plane.
+        ex, ey, ez = vx / speed, vy / speed, vz / speed
+        ax, ay, az = ux - sin_theta * ex, uy - sin_theta * ey, uz - sin_theta * ez
+        an = sqrt(ax * ax + ay * ay + az * az)
+        ax, ay, az = ax / an, ay / an, az / an
+        bx, by, bz = ey * az - ez * ay, ez * ax - ex * az, ex * ay - ey * ax
+        sa, ca = math.sin(alpha), math.cos(alpha)
+        lx, ly, lz = c00 * sa + c01 * ca, c10 * sa + c11 * ca, c20 * sa + c21 * ca
+        bank = atan2(lx * bx + ly * by + lz * bz, lx * ax + ly * ay + lz * az)
+        array = np.array
         return PlantOutputs(
             step=self.step_index, time=self._time,
-            attitude=np.array((alpha, beta, gamma)),
-            angular_velocity=np.array(s[10:13]),
-            euler_angles=np.array((phi, psi, gamma)),
-            position_L=np.array(position), velocity_L=np.array(velocity),
-            velocity_B=np.array(v_b), orientation_q_LB=np.array(q_lb),
+            attitude=array((alpha, beta, gamma)),
+            angular_velocity=array(s[10:13]),
+            euler_angles=array((phi, psi, gamma)),
+            position_L=array((rx, ry, rz)), velocity_L=array((vx, vy, vz)),
+            velocity_B=array(v_b), orientation_q_LB=array((qw, qx, qy, qz)),
             mach=speed / sound, dynamic_pressure=0.5 * rho * speed * speed,
             altitude=altitude, speed=speed, flight_path_angle=theta, heading=heading,
             bank_angle=bank)
 
     def _attitude_rate(self, mc):
-        # Analytic dOmega/dt, domega/dt (tuples) for the applied torque mc.
+        # Analytic dOmega/dt, domega/dt (tuples) and (alpha, beta) for the applied torque mc.
         s = self._state
         deriv = self._first_stage(mc)
-        c_bl = frames.transpose(frames.dcm_from_quaternion(s[6:10]))
-        omega = s[10:13]
-        v_b = frames.mat_vec(c_bl, s[3:6])
-        a_b = frames.mat_vec(c_bl, deriv[3:6])
-        w_x_v = frames.cross(omega, v_b)
-        dv_b = (a_b[0] - w_x_v[0], a_b[1] - w_x_v[1], a_b[2] - w_x_v[2])
+        qw, qx, qy, qz = s[6:10]
+        # Rows of C_BL = C_LB^T (= columns of C_LB).
+        b00, b01, b02 = 1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qw * qz), \
+            2.0 * (qx * qz - qw * qy)
+        b10, b11, b12 = 2.0 * (qx * qy - qw * qz), 1.0 - 2.0 * (qx * qx + qz * qz), \
+            2.0 * (qy * qz + qw * qx)
+        b20, b21, b22 = 2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), \
+            1.0 - 2.0 * (qx * qx + qy * qy)
+        wx, wy, wz = s[10:13]
+        vx, vy, vz = s[3:6]
+        ax, ay, az = deriv[3:6]
+        ub = b00 * vx + b01 * vy + b02 * vz
+        vb = b10 * vx + b11 * vy + b12 * vz
+        wb = b20 * vx + b21 * vy + b22 * vz
+        # dv_B/dt = C_BL dv_L/dt - omega x v_B
+        dub = b00 * ax + b01 * ay + b02 * az - (wy * wb - wz * vb)
+        dvb = b10 * ax + b11 * ay + b12 * az - (wz * ub - wx * wb)
+        dwb = b20 * ax + b21 * ay + b22 * az - (wx * vb - wy * ub)
         # alpha = atan2(w, u) with u = v_Bx, w = -v_By.
-        u, w = v_b[0], -v_b[1]
-        d_alpha = (-u * dv_b[1] - w * dv_b[0]) / (u * u + w * w)
+        u, w = ub, -vb
+        d_alpha = (-u * dvb - w * dub) / (u * u + w * w)
         # beta = asin(v_Bz / V).
-        speed2 = frames.dot(v_b, v_b)
+        speed2 = ub * ub + vb * vb + wb * wb
         speed = math.sqrt(speed2)
-        d_speed = frames.dot(v_b, dv_b) / speed
-        cos_beta = math.sqrt(max(0.0, 1.0 - v_b[2] * v_b[2] / speed2))
-        d_beta = (dv_b[2] / speed - v_b[2] * d_speed / speed2) / cos_beta
-        # gamma = atan2(C_BL[1][2], C_BL[2][2]) with dC_BL/dt = -[omega x] C_BL: the third
-        # column of dC_BL/dt is -omega x (third column of C_BL).
-        n12, n22 = c_bl[1][2], c_bl[2][2]
-        dcol = frames.cross(omega, (c_bl[0][2], n12, n22))
-        d_gamma = (n22 * -dcol[1] - n12 * -dcol[2]) / (n12 * n12 + n22 * n22)
-        return (d_alpha, d_beta, d_gamma), deriv[10:13]
+        d_speed = (ub * dub + vb * dvb + wb * dwb) / speed
+        cos_beta = math.sqrt(max(0.0, 1.0 - wb * wb / speed2))
+        d_beta = (dwb / speed - wb * d_speed / speed2) / cos_beta
+        # gamma = atan2(C_BL[1][2], C_BL[2][2]); dC_BL/dt = -[omega x] C_BL, so the third
+        # column of dC_BL/dt is -omega x (b02, b12, b22).
+        d12 = -(wz * b02 - wx * b22)
+        d22 = -(wx * b12 - wy * b02)
+        d_gamma = (b22 * d12 - b12 * d22) / (b12 * b12 + b22 * b22)
+        sin_beta = wb / speed
+        alpha = math.atan2(-vb, ub)
+        beta = math.asin(1.0 if sin_beta > 1.0 else -1.0 if sin_beta < -1.0 else sin_beta)
+        return (d_alpha, d_beta, d_gamma), deriv[10:13], (alpha, beta)
 
     def attitude_rate(self, torque=(0.0, 0.0, 0.0)):
         """Analytic ``dOmega/dt`` and ``domega/dt`` at the current state for ``torque``.
@@ -522,7 +552,7 @@ class RLVPlant:
         tuple of ndarray
             ``(dOmega_dt, domega_dt)``.
         """
-        d_att, d_omega = self._attitude_rate(self.clamp_torque(torque))
+        d_att, d_omega, _ = self._attitude_rate(self.clamp_torque(torque))
         return np.array(d_att), np.array(d_omega)
 
     def truth_lumped_terms(self, torque):
@@ -538,10 +568,8 @@ class RLVPlant:
             ``(df_true, dd_true)``, shape (3,) each.
         """
         mc = self.clamp_torque(torque)
-        (da, db, dg), (dwx, dwy, dwz) = self._attitude_rate(mc)
-        s = self._state
-        wx, wy, wz = s[10:13]
-        alpha, beta = self._aero_angles()
+        (da, db, dg), (dwx, dwy, dwz), (alpha, beta) = self._attitude_rate(mc)
+        wx, wy, wz = self._state[10:13]
         _, psi, gamma = self._euler
         # R omega, eq. (3).
         tb, tp = math.tan(beta), math.tan(psi)
@@ -556,13 +584,6 @@ class RLVPlant:
         dd_true = np.array((dwx - gyro[0] - mc[0] / jx, dwy - gyro[1] - mc[1] / jy,
                             dwz - gyro[2] - mc[2] / jz))
         return df_true, dd_true
-
-    def _aero_angles(self):
-        s = self._state
-        v_b = frames.mat_vec(frames.transpose(frames.dcm_from_quaternion(s[6:10])), s[3:6])
-        alpha = math.atan2(-v_b[1], v_b[0])
-        beta = math.asin(max(-1.0, min(1.0, v_b[2] / frames.norm(v_b))))
-        return alpha, beta
 
 
 def initial_state(config):
@@ -591,3 +612,38 @@ def initial_state(config):
     c_bl, _, _ = frames.attitude_from_aero_roll(alpha, beta, gamma, velocity)
     q_lb = frames.quaternion_from_dcm(frames.transpose(c_bl))
     return position, velocity, q_lb
+
+
+def benchmark(steps=5000, repeats=5):
+    """Per-call cost [us] of step(), outputs() and truth_lumped_terms() (best of repeats).
+
+    The plant flies the default initial condition with a small constant torque; the best
+    repeat is reported because the machine is shared (wall-clock noise only adds time).
+    """
+    import time
+    plant = RLVPlant()
+    torque = (1.0e3, -2.0e3, 3.0e3)
+    best = {'step': math.inf, 'outputs': math.inf, 'truth_lumped_terms': math.inf}
+    for _ in range(repeats):
+        plant.reset()
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            plant.step(torque, 0.01)
+        t1 = time.perf_counter()
+        for _ in range(steps):
+            plant._outputs = None
+            plant.outputs()
+        t2 = time.perf_counter()
+        for _ in range(steps):
+            plant._k1_cache = None
+            plant.truth_lumped_terms(torque)
+        t3 = time.perf_counter()
+        for key, span in (('step', t1 - t0), ('outputs', t2 - t1),
+                          ('truth_lumped_terms', t3 - t2)):
+            best[key] = min(best[key], span / steps * 1e6)
+    return best
+
+
+if __name__ == '__main__':
+    for name, cost in benchmark().items():
+        print(f'{name:20s} {cost:7.2f} us per call')
