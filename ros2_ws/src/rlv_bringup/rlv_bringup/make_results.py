@@ -19,7 +19,6 @@ Nothing in the report is typed by hand: every number comes from the summaries.
 import argparse
 import copy
 import datetime
-import math
 import os
 import platform
 import sys
@@ -183,15 +182,28 @@ def _discussion(summaries, sensitivity):
   initial value ({_fmt(prop['max_abs_attitude_error_deg']['beta'])} deg for proposed / paper).
   The paper's 0.18 deg cannot include its own initial condition; compare it with the
   *after-convergence* row instead.
-- **Actuator limit.** The paper reports a peak torque below 4e5 N m but gives no limit. With
-  Table 3's gains at dt = 0.01 s the discrete super-twisting rate command chatters (its
-  backward difference enters the inner law (41) as feed-forward) and the inner law demands
-  up to {_fmt(max(v for v in demand.values() if v is not None) if demand else None)} N m
-  (limit {_fmt(limit.get('y'))} N m per axis); the applied peak is {_fmt(peak_torque)} N m.
-  The sensitivity run with a {_fmt(SENSITIVITY_LIMIT_NM)} N m limit (the paper's torque
-  scale) ends with status **{sens_status}**: {sens_message or 'completed'}. The shipped
-  configuration therefore uses 5e6 N m per axis (docs/scenarios.md); the torque figures are
-  not comparable with the paper's.
+- **Actuator limit and chattering.** The paper reports a peak torque below 4e5 N m but
+  gives no limit. With Table 3's gains at dt = 0.01 s the discrete super-twisting term
+  k1 s/||s||^(1/2) of (24) makes the rate command chatter step to step (alpha error
+  +-0.01 deg, rate error up to {_fmt(prop['max_abs_rate_error_deg_s']['wz'])} deg/s in
+  pitch after the transient); its backward difference is fed forward in (41), so the inner
+  law commands a torque alternating between about +-4e6 and +-5e6 N m on yaw and pitch for
+  the whole flight (figures/torque.png). Peak demand
+  {_fmt(max(v for v in demand.values() if v is not None) if demand else None)} N m (initial
+  sideslip transient) against the limit {_fmt(limit.get('y'))} N m per axis; applied peak
+  {_fmt(peak_torque)} N m; an axis is at the limit for {_fmt(prop['torque'][
+      'saturated_time_s'])} s of the flight. With a {_fmt(SENSITIVITY_LIMIT_NM)} N m limit
+  (the paper's torque scale) the run ends **{sens_status}**: {sens_message or 'completed'}
+  (sensitivity table). The torque figures are therefore not comparable with the paper's;
+  the chattering is a property of the printed gains discretised at 100 Hz, not of the
+  plant (it is there without disturbance and without the feed-forward, measured during
+  development).
+- **Theory-consistent gains (gamma = 0.5).** sn^0.5 has an unbounded slope at 0 (bounded
+  only by the 1e-3 boundary layer), which at dt = 0.01 s amplifies the chattering: proposed /
+  theory completes the flight with an axis saturated for {_fmt(summaries[('proposed',
+      'theory')]['torque']['saturated_time_s'])} s, steso / theory ends
+  **{summaries[('steso', 'theory')]['status']}** ({summaries[('steso', 'theory')]['message']
+      or 'completed'}). The compared law ignores k and gamma, so its two columns are equal.
 - **Compared controller.** [1] is not available; the compared law is the proposed law
   without the fast-terminal integral (rlv_controller/core/compared.py) with the same gains,
   disturbance compensation and anti-windup. It is not weakened on purpose, so a 7.2 deg
@@ -273,15 +285,35 @@ Observers of the STESO runs (paper gains):
         stream.write(text)
 
 
+def report_from_json(out_dir):
+    """Rebuild results.md from the stored summaries (no simulation)."""
+    results = os.path.join(out_dir, 'results')
+    summaries = {(name, gains): summary_mod.read_summary(
+        os.path.join(results, f'{name}_{gains}.json'))
+        for gains in GAIN_ORDER for name in SCENARIO_ORDER}
+    sensitivity = {limit: summary_mod.read_summary(
+        os.path.join(results, f'proposed_paper_limit_{limit:g}.json'))
+        for limit in SENSITIVITY_LIMITS_NM}
+    duration = summaries[('proposed', 'paper')]['scenario']['duration_s']
+    write_report(out_dir, summaries, sensitivity, duration)
+    print(f'make_results: rewrote {os.path.join(out_dir, "results.md")} from {results}')
+    return 0
+
+
 def main(argv=None):
     """Run every case, write the summaries, figures and docs/results.md."""
     parser = argparse.ArgumentParser(prog='make_results', description=__doc__.split('\n')[0])
     parser.add_argument('--out-dir', default='docs')
     parser.add_argument('--duration', type=float, default=scenarios.DEFAULT_DURATION_S)
     parser.add_argument('--quiet', action='store_true')
+    parser.add_argument('--report-only', action='store_true',
+                        help='rewrite results.md from the summaries in OUT_DIR/results/ '
+                             'without running (figures are left as they are)')
     args = parser.parse_args(argv)
     figures = os.path.join(args.out_dir, 'figures')
     results = os.path.join(args.out_dir, 'results')
+    if args.report_only:
+        return report_from_json(args.out_dir)
     os.makedirs(figures, exist_ok=True)
     os.makedirs(results, exist_ok=True)
     summaries, series = {}, {}

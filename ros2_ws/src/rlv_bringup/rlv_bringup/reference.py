@@ -20,7 +20,6 @@ import time
 from rlv_bringup.core import closed_loop
 from rlv_bringup.core import scenarios
 from rlv_bringup.core import summary as summary_mod
-from rlv_bringup.core import timeseries as tsc
 
 EXIT_OK = 0
 EXIT_RUN_FAILED = 1
@@ -67,13 +66,6 @@ def _progress_printer(quiet):
         print(f'run_reference: {100 * fraction:5.1f} %  t = {t_sim:7.2f} s  '
               f'wall {wall:6.1f} s  RTF {rtf:6.1f}x', file=sys.stderr, flush=True)
     return report
-
-
-def _fallback_scenario(args):
-    """Scenario dict for a summary when the spec itself could not be built."""
-    return {'name': args.scenario, 'observer': args.observer, 'law': args.controller,
-            'gains': args.gains, 'params_file': args.params, 'duration_s': args.duration,
-            'dt': 0.01}
 
 
 def write_outputs(args, series, scenario_dict, wall, status, message, torque_limit=None):
