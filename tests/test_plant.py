@@ -286,3 +286,15 @@ def test_outputs_match_frames_functions():
         assert out.euler_angles[1] == pytest.approx(euler[1], abs=1e-12)
         assert frames.unwrap_near(euler[2], out.euler_angles[2]) == pytest.approx(
             out.euler_angles[2], abs=1e-12)
+
+
+def test_core_packages_do_not_import_ros(repo_root):
+    """The cores stay ROS-agnostic (docs/architecture.md): no rclpy or *_msgs imports."""
+    import re
+    pattern = re.compile(r'^\s*(import|from)\s+(rclpy|\w+_msgs)\b', re.MULTILINE)
+    for package in ('rlv_dynamics', 'rlv_guidance'):
+        core = os.path.join(repo_root, 'ros2_ws', 'src', package, package, 'core')
+        for name in os.listdir(core):
+            if name.endswith('.py'):
+                with open(os.path.join(core, name), encoding='utf-8') as stream:
+                    assert not pattern.search(stream.read()), f'{package}/core/{name}'
