@@ -219,6 +219,30 @@ def _discussion(summaries, sensitivity):
 """
 
 
+def speed_section(out_dir):
+    """The benchmark figures (``results/benchmark.json`` of benchmark_reference.sh --json)."""
+    path = os.path.join(out_dir, 'results', 'benchmark.json')
+    if not os.path.isfile(path):
+        return ('## Speed\n\nNo `results/benchmark.json`: run `scripts/benchmark_reference.sh '
+                '--json docs/results/benchmark.json`.\n')
+    bench = summary_mod.read_summary(path)
+    rows = '\n'.join(f"| {row['part']} | {_fmt(row['seconds'])} | {_fmt(row['us_per_step'])} | "
+                     f"{100 * row['share']:.1f} % |" for row in bench['split'])
+    return f"""## Speed (scripts/benchmark_reference.sh, one core)
+
+{bench['steps']} steps in {_fmt(bench['wall_time_s'])} s: real-time factor
+**{_fmt(bench['real_time_factor'])}x** (target {_fmt(bench['target_real_time_factor'])}x).
+Cost split of a second, profiled run ({_fmt(bench['profiled_wall_time_s'])} s):
+
+| part | s | us/step | share |
+|---|---|---|---|
+{rows}
+
+The machine was shared with other work while measuring (2 cores): the figures are upper
+bounds of the cost, the split is what matters.
+"""
+
+
 def write_report(out_dir, summaries, sensitivity, duration):
     """Write docs/results.md from the summaries."""
     prop = summaries[('proposed', 'paper')]
@@ -258,6 +282,7 @@ about the inner saturation and integrates on. Time with an axis at the limit and
 saturated step are in the table above (proposed / paper: {_fmt(prop['torque'][
     'saturated_time_s'])} s, last at t = {_fmt(prop['torque']['last_saturated_t_s'])} s).
 
+{speed_section(out_dir)}
 ## Figures
 
 Proposed scenario, paper gains (Figs. 4-9 of the paper and the observers):
