@@ -170,8 +170,11 @@ class Recorder(Node):
         self._types = {}
         self._announced = set()
         for topic, type_name in (known_types or {}).items():
-            if self._wanted(topic):
-                self._subscribe(topic, type_name, known_qos(topic))
+            qos = known_qos(topic)
+            # A best-effort request could never be upgraded without a gap: such topics
+            # (the contract's /clock) are subscribed on discovery, with the offered QoS.
+            if self._wanted(topic) and qos.reliability == ReliabilityPolicy.RELIABLE:
+                self._subscribe(topic, type_name, qos)
         self.discover()
         self.create_timer(discovery_period, self.discover)
 
@@ -236,11 +239,20 @@ class Recorder(Node):
 
 
 def known_qos(topic):
-    """Subscription QoS for a contract topic before any publisher is seen (rlv_common.qos)."""
-    reliability = ReliabilityPolicy.BEST_EFFORT if topic == CLOCK_TOPIC \
-        else ReliabilityPolicy.RELIABLE
-    durability = DurabilityPolicy.VOLATILE if topic == CLOCK_TOPIC \
-        else DurabilityPolicy.TRANSIENT_LOCAL
+    """Subscription QoS for a contract topic before any publisher is seen.
+
+    The reliability and durability of the graph's own profiles (`rlv_common.qos`): /clock
+    as ``CLOCK_QOS`` offers it, every other topic as ``DATA_QOS``; a deep keep-last queue.
+    """
+    try:
+        from rlv_common import qos as graph_qos
+        profile = graph_qos.CLOCK_QOS if topic == CLOCK_TOPIC else graph_qos.DATA_QOS
+        reliability, durability = profile.reliability, profile.durability
+    except ImportError:
+        reliability = ReliabilityPolicy.BEST_EFFORT if topic == CLOCK_TOPIC \
+            else ReliabilityPolicy.RELIABLE
+        durability = DurabilityPolicy.VOLATILE if topic == CLOCK_TOPIC \
+            else DurabilityPolicy.TRANSIENT_LOCAL
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SUBSCRIPTION_DEPTH,
                       reliability=reliability, durability=durability)
 

@@ -6,7 +6,7 @@ Per step k (stamp k*dt) it publishes /clock, nav_msgs/Odometry on /rlv/state/odo
 Vector3Stamped on every other ``/rlv/...`` contract topic, with the graph's QoS
 (`rlv_common.qos`) and values that are a known function of (topic index, k), so that tests
 can check every recorded value (`expected_vector`). It waits for ``--wait-subscribers``
-matched subscriptions on /clock before step 0, and writes the per-topic published counts
+matched subscriptions on every topic before step 0, and writes the per-topic published counts
 to ``--counts`` as JSON. Used by the recorder tests and the benchmark (scripts/
 benchmark_recorder.sh), never by the flight software.
 """
@@ -35,16 +35,23 @@ def vector_topics():
 class SyntheticGraph(Node):
     """Publishers of the contract topics (see module docstring)."""
 
-    def __init__(self, name='rlv_synthetic_graph'):
+    def __init__(self, name='rlv_synthetic_graph', data_depth=None, reliable_clock=False):
         super().__init__(name)
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
         from rlv_common import qos, topics
         self._types = (Vector3Stamped, Odometry, Clock)
-        self.clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK_QOS)
-        self.odom_pub = self.create_publisher(Odometry, topics.ODOMETRY, qos.DATA_QOS)
-        self.vector_pubs = [(name, self.create_publisher(Vector3Stamped, name, qos.DATA_QOS))
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        data_qos = qos.DATA_QOS if data_depth is None else QoSProfile(
+            history=qos.DATA_QOS.history, depth=data_depth,
+            reliability=qos.DATA_QOS.reliability, durability=qos.DATA_QOS.durability)
+        clock_qos = qos.CLOCK_QOS if not reliable_clock else QoSProfile(
+            history=qos.CLOCK_QOS.history, depth=max(data_depth or 0, 100),
+            reliability=ReliabilityPolicy.RELIABLE, durability=qos.CLOCK_QOS.durability)
+        self.clock_pub = self.create_publisher(Clock, topics.CLOCK, clock_qos)
+        self.odom_pub = self.create_publisher(Odometry, topics.ODOMETRY, data_qos)
+        self.vector_pubs = [(name, self.create_publisher(Vector3Stamped, name, data_qos))
                             for name in vector_topics()]
         self.counts = {topics.CLOCK: 0, topics.ODOMETRY: 0}
         self.counts.update({name: 0 for name, _ in self.vector_pubs})
@@ -82,19 +89,25 @@ def main(argv=None):
     parser.add_argument('--wait-subscribers', type=int, default=0,
                         help='wait until /clock has this many subscriptions')
     parser.add_argument('--wait-timeout', type=float, default=20.0)
+    parser.add_argument('--data-depth', type=int,
+                        help='history depth of the data topics (default: rlv_common.qos)')
+    parser.add_argument('--reliable-clock', action='store_true',
+                        help='publish /clock reliable (default: rlv_common.qos.CLOCK_QOS)')
     parser.add_argument('--linger', type=float, default=0.5,
                         help='keep publishers alive S seconds after the last step')
     args = parser.parse_args(argv)
     rclpy.init()
-    node = SyntheticGraph()
+    node = SyntheticGraph(data_depth=args.data_depth, reliable_clock=args.reliable_clock)
     try:
         deadline = time.monotonic() + args.wait_timeout
-        while node.clock_pub.get_subscription_count() < args.wait_subscribers:
+        pubs = [node.clock_pub, node.odom_pub] + [pub for _, pub in node.vector_pubs]
+        while min(p.get_subscription_count() for p in pubs) < args.wait_subscribers:
             if time.monotonic() > deadline:
-                print('synthetic_publisher: no subscriber on /clock', file=sys.stderr)
+                short = [p.topic_name for p in pubs
+                         if p.get_subscription_count() < args.wait_subscribers]
+                print(f'synthetic_publisher: too few subscribers on {short}', file=sys.stderr)
                 return 1
             rclpy.spin_once(node, timeout_sec=0.05)
-        time.sleep(0.3)  # let the other topics' matching finish too
         start = time.monotonic()
         for step in range(args.steps):
             if args.steps_per_second > 0:
