@@ -28,9 +28,11 @@ exec 9>"$RLV_VENV.lock"
 flock 9
 
 stale=()
+declare -A new_hash
 for p in "${pkgs[@]}"; do
   name=$(basename "$p")
   h=$(package_hash "$p")
+  new_hash[$name]=$h
   if [ ! -f "$stamp_dir/pkg-$name" ] || [ "$(cat "$stamp_dir/pkg-$name")" != "$h" ]; then
     stale+=("$p")
   fi
@@ -61,5 +63,6 @@ if [ ${#stale[@]} -gt 0 ]; then
 fi
 AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }
-for p in "${stale[@]}"; do echo "$(package_hash "$p")" > "$stamp_dir/pkg-$(basename "$p")"; done
+# Stamp the hashes taken BEFORE the install: a file edited meanwhile makes the next run reinstall.
+for p in "${stale[@]}"; do echo "${new_hash[$(basename "$p")]}" > "$stamp_dir/pkg-$(basename "$p")"; done
 echo "setup: done in $(( $(date +%s) - start )) s; venv size $(du -sh "$RLV_VENV" | cut -f1)"
