@@ -177,3 +177,37 @@ class TopicProbe:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+def processes_with(text):
+    """PIDs of live processes whose command line contains ``text`` (e.g. a run directory)."""
+    found = []
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit() or int(entry) == os.getpid():
+            continue
+        try:
+            with open(f'/proc/{entry}/cmdline', 'rb') as stream:
+                cmdline = stream.read().replace(b'\0', b' ').decode(errors='replace')
+            with open(f'/proc/{entry}/stat', 'rb') as stream:
+                state = stream.read().split(b') ')[-1][:1]
+        except OSError:
+            continue
+        if text in cmdline and state != b'Z':
+            found.append(int(entry))
+    return found
+
+
+def assert_no_processes_with(text, timeout=2.0):
+    """Fail if a process whose command line contains ``text`` is still alive."""
+    deadline = time.monotonic() + timeout
+    alive = processes_with(text)
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.05)
+        alive = processes_with(text)
+    assert not alive, f'leftover processes mentioning {text!r}: {alive}'
+
+
+def installed_param_file(name='paper.yaml'):
+    """Path of a parameter file installed with rlv_bringup (share/rlv_bringup/config)."""
+    from rlv_bringup.core import scenarios
+    return os.path.join(scenarios.config_dir(), name)

@@ -45,12 +45,13 @@ from rlv_common import topics
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
 
 EXIT_OK = 0
+CHECKED_COLUMNS = 1 + 3 * 7  # t .. torque: the columns the reference requires finite
 EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
 PROGRESS_TAG = 'RLV_PROGRESS'
 RECORDER_MODULE = 'rlv_recorder.recorder_node'
 RECORDER_READY_TIMEOUT = 30.0  # s
-END_GRACE = 10.0  # s for the other nodes to finish after the plant's last step
+END_GRACE = {'lockstep': 10.0, 'realtime': 1.5}  # s for the others after the plant's end
 STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
 
 
@@ -143,7 +144,8 @@ class _ProgressReader(threading.Thread):
                 line = raw.decode(errors='replace')
                 if line.startswith(PROGRESS_TAG):
                     parts = line.split()
-                    self.latest = (int(parts[1]), int(parts[2]), float(parts[3]))
+                    self.latest = (int(parts[1]), int(parts[2]), float(parts[3]),
+                                   int(parts[4]))
                 else:
                     log.write(raw)
                     log.flush()
@@ -257,7 +259,8 @@ class GraphRun:
             plant = graph[0]
             if plant.poll() == 0 and plant_done_at is None:
                 plant_done_at = time.monotonic()
-            if plant_done_at is not None and time.monotonic() - plant_done_at > END_GRACE:
+            if plant_done_at is not None and \
+                    time.monotonic() - plant_done_at > END_GRACE[self.args.mode]:
                 break  # real time: some reactive node waits for a step that never comes
             now = time.perf_counter() - t0
             if not self.args.quiet and now - last_print >= 2.0:
@@ -278,7 +281,9 @@ class GraphRun:
         if self.progress is None or self.progress.latest is None:
             print('run_sim: waiting for the graph to start ...', file=sys.stderr, flush=True)
             return
-        rows, steps, wall = self.progress.latest
+        rows, steps, wall, received = self.progress.latest
+        if self.args.mode == 'realtime':
+            rows = received  # rows may stay incomplete in real time (missed steps)
         t_sim = rows * self.spec.dt
         rtf = t_sim / wall if wall > 0 else math.inf
         print(f'run_sim: t = {t_sim:8.2f} s / {steps * self.spec.dt:g} s '
@@ -323,18 +328,21 @@ def load_rows(path):
     return series
 
 
-def check_divergence(series):
+def check_divergence(series, skip_incomplete=False):
     """Status of a complete run as the reference loop decides it (its per-row check).
 
     Returns ``(status, message, rows_kept)``: the reference stops after the first row that
     fails `ClosedLoop.check` (the row itself is kept), so the node graph's series is cut the
-    same way.
+    same way. ``skip_incomplete`` (real time): rows with a missing message (NaN in the
+    checked columns) are not judged, they are counted by the caller.
     """
     from rlv_bringup.core import closed_loop
     checker = closed_loop.ClosedLoop.__new__(closed_loop.ClosedLoop)
     checker._bound = math.radians(closed_loop.DIVERGENCE_BOUND_DEG)
     data = series.to_array()
     for index, row in enumerate(data):
+        if skip_incomplete and np.isnan(row[:CHECKED_COLUMNS]).any():
+            continue
         try:
             checker.check(row)
         except closed_loop.DivergenceError as err:
@@ -457,7 +465,8 @@ def report(run, rows_path, latency_path, bag_dir, code):
         _error('the monitor wrote no rows; no summary')
         return code or EXIT_RUN_FAILED
     series = load_rows(rows_path)
-    status, message, keep = check_divergence(series)
+    realtime = args.mode == 'realtime'
+    status, message, keep = check_divergence(series, skip_incomplete=realtime)
     if code != EXIT_OK:
         status, message = 'error', run.failure
     elif status != 'ok':
@@ -478,6 +487,8 @@ def report(run, rows_path, latency_path, bag_dir, code):
     if args.mode == 'realtime' and os.path.exists(latency_path):
         with open(latency_path, encoding='utf-8') as stream:
             summary['realtime'] = json.load(stream)
+        incomplete = int(np.isnan(series.to_array()[:, :CHECKED_COLUMNS]).any(axis=1).sum())
+        summary['realtime']['incomplete_rows'] = incomplete
     summary_path = args.summary or os.path.join(run.run_dir, 'summary.json')
     for path in (summary_path, args.timeseries):
         if path and os.path.dirname(os.path.abspath(path)):

@@ -172,7 +172,10 @@ class MonitorNode(GraphNode):
     def _progress(self):
         if self._started:
             wall = time.perf_counter() - self._t0
-            print(f'{PROGRESS_TAG} {self.complete} {self.steps} {wall:.3f}', flush=True)
+            received = np.nonzero(self._masks)[0]
+            latest = int(received[-1]) + 1 if received.size else 0
+            print(f'{PROGRESS_TAG} {self.complete} {self.steps} {wall:.3f} {latest}',
+                  flush=True)
 
     def _check_progress(self):
         if self.mode == LOCKSTEP and self._started and not self.done \

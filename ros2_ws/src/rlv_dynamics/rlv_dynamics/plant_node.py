@@ -16,6 +16,7 @@ ends with exit code 4; in real time the previous torque is held and the rejectio
 """
 import json
 import math
+import os
 import time
 
 import numpy as np
@@ -104,9 +105,10 @@ class PlantNode(GraphNode):
         self.stall_timeout = self.declare_number(
             'stall_timeout', 10.0, 'lockstep: wall time without a torque before the run '
             'ends with an error [s]', positive=True)
-        self.expected_nodes = list(self.declare(
-            'expected_nodes', list(topics.CONTROL_NODES[1:]),
-            'nodes that must be in the graph before step 0'))
+        # An empty list arrives as None from the command line (-p expected_nodes:=[]).
+        expected = self.declare('expected_nodes', list(topics.CONTROL_NODES[1:]),
+                                'nodes that must be in the graph before step 0')
+        self.expected_nodes = [name for name in (expected or []) if name]
         self.latency_report = self.declare(
             'latency_report', '', 'real time: write the latency/deadline report JSON here')
         self.flow_topic = self.declare(
@@ -145,6 +147,12 @@ class PlantNode(GraphNode):
 
     def _try_start(self):
         if self.started or self.done:
+            return
+        foreign = [name for name in self._pubs if self.count_publishers(name) > 1]
+        if foreign:
+            self.fail(f'another publisher of {", ".join(foreign)} is in ROS domain '
+                      f'{os.environ.get("ROS_DOMAIN_ID", "0")}: another graph runs there; use '
+                      'a ROS_DOMAIN_ID of your own', EXIT_STALLED)
             return
         nodes, missing = self.missing_inputs()
         if not nodes and not missing:
@@ -293,9 +301,9 @@ class PlantNode(GraphNode):
 class _RealTimeStats:
     """Wall-clock bookkeeping of the real-time mode (state-to-torque latency, deadlines)."""
 
-    def __init__(self, dt, late_fraction=0.5):
+    def __init__(self, dt):
         self.dt = dt
-        self.late_threshold = late_fraction * dt
+        self._last_tick = None
         self.n = 0
         self._publish_time = {}
         self.latencies = []
@@ -316,11 +324,16 @@ class _RealTimeStats:
             self.latencies.append(time.perf_counter() - sent)
 
     def tick(self, step, held_step):
-        """Tick integrating ``step``: ideal time t0 + (step+1) dt; held torque of held_step."""
-        lateness = time.perf_counter() - (self._t0 + (step + 1) * self.dt)
-        self.lateness.append(lateness)
-        if lateness > self.late_threshold:
+        """Tick integrating ``step`` with the torque of ``held_step``.
+
+        Late: more than 1.5 dt after the previous tick (a period was lost). Drift: behind
+        the ideal schedule t0 + (step + 1) dt (rcl timers skip lost periods, never catch up).
+        """
+        now = time.perf_counter()
+        self.lateness.append(now - (self._t0 + (step + 1) * self.dt))
+        if self._last_tick is not None and now - self._last_tick > 1.5 * self.dt:
             self.late.append(step)
+        self._last_tick = now
         if held_step != step:
             self.missed.append(step)
         self.n += 1
@@ -333,10 +346,12 @@ class _RealTimeStats:
             'latency': {'samples': len(ms), 'median_ms': _round(percentile(ms, 50)),
                         'p99_ms': _round(percentile(ms, 99)),
                         'max_ms': _round(max(ms) if ms else None)},
-            'tick_lateness': {'median_ms': _round(percentile(lateness_ms, 50)),
-                              'p99_ms': _round(percentile(lateness_ms, 99)),
-                              'max_ms': _round(max(lateness_ms) if lateness_ms else None),
-                              'threshold_ms': 1e3 * self.late_threshold},
+            'drift_behind_schedule_ms': {
+                'median': _round(percentile(lateness_ms, 50)),
+                'p99': _round(percentile(lateness_ms, 99)),
+                'final': _round(lateness_ms[-1] if lateness_ms else None)},
+            'late_rule': 'tick more than 1.5 dt after the previous one',
+            'missed_rule': 'torque of step k not received before the tick integrating k',
             'missed_count': len(self.missed), 'missed_steps': self.missed[:MAX_LISTED_STEPS],
             'late_count': len(self.late), 'late_steps': self.late[:MAX_LISTED_STEPS],
         }
