@@ -34,8 +34,15 @@ rlv_guidance:
       alpha_deg: [20.0, 30.0, 45.0, 51.2452]
     beta_deg: 0.0                 # beta_d
     bank_schedule:                # bank(t): reversals; large manoeuvre 77-150 s (paper)
-      time: [0.0, 10.0, 77.0, 90.0, 140.0, 150.0, 250.0, 265.0, 380.0, 395.0]   # s
-      bank_deg: [0.0, 55.0, 55.0, -70.0, -70.0, 55.0, 55.0, -55.0, -55.0, 55.0]
+      # 22-breakpoint default of docs/guidance.md sec. 4 (roll-in to 58 deg, large
+      # manoeuvre to -70 deg at 77-150 s, 12 s reversals keeping the heading within
+      # +-4 deg of 180 deg)
+      time: [0.0, 10.0, 77.0, 90.0, 140.0, 150.0, 188.8, 200.8, 255.4, 267.4, 309.4,
+             321.4, 348.0, 360.0, 383.6, 395.6, 418.8, 430.8, 450.8, 462.8, 479.7,
+             491.7]               # s
+      bank_deg: [0.0, 58.0, 58.0, -70.0, -70.0, 58.0, 58.0, -58.0, -58.0, 58.0, 58.0,
+                 -58.0, -58.0, 58.0, 58.0, -58.0, -58.0, 58.0, 58.0, -58.0, -58.0,
+                 58.0]            # deg, + = lift to starboard
     filter:
       natural_frequency: [1.0, 1.0, 1.0]   # rad/s, command filter (alpha, beta, roll)
     roll_reference_deg: 180.0     # branch of the first gamma_d (paper's initial roll)
