@@ -306,7 +306,8 @@ class GraphRun:
 
     def stop(self):
         killed = stop_all(self.procs, STOP_GRACE)
-        if killed:
+        if killed or any(proc.returncode == -signal.SIGKILL for proc in self.procs):
+            # Only files that appeared during this run and whose owner is provably dead.
             clean_zombie_shm(self._shm_before)
         return killed
 
