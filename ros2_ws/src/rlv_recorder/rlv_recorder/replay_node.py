@@ -17,7 +17,10 @@ Usage (scripts/replay.sh)::
   (identical inputs to several consumers); ``--remap OLD:=NEW`` renames a topic first.
 - ``--sync TOPIC`` (repeatable, lockstep replay): after the messages of log time t, wait
   until every sync topic has delivered a message stamped later than t (the next-step output
-  of a reactive node, docs/architecture.md), so that a slow consumer never loses an input.
+  of a reactive node, docs/architecture.md), so that a slow consumer never loses an input;
+  ``--sync-on T ...`` restricts the wait to log times that hold one of the recorded topics T
+  (e.g. the state topics: a lone guidance value of the step after the last state has no
+  answer).
   ``--sync-timeout`` ends the replay with a message naming the silent topic.
 
 Exit status: 0 done, 1 interrupted, 2 unusable bag or arguments (message says which topic or
@@ -136,13 +139,16 @@ def play(reader, player, executor, args, topics):
     wall_start = time.monotonic_ns()
     first = None
     group_time = None
+    group_syncs = False  # does the group hold a --sync-on topic (i.e. expect an answer)?
+    sync_on = set(args.sync_on or topics)
     for message in reader.messages(topics=topics, start_time=start_ns):
         if first is None:
             first = message.log_time
         if message.log_time != group_time:
-            if group_time is not None and player.sync_stamps:
+            if group_syncs and player.sync_stamps:
                 wait_for_sync(executor, player, group_time, args.sync_timeout)
             group_time = message.log_time
+            group_syncs = False
             due = wall_start + replay_plan.due_offset_ns(message.log_time, first, args.rate)
             delay = (due - time.monotonic_ns()) / 1e9
             if delay > 0:
@@ -151,8 +157,9 @@ def play(reader, player, executor, args, topics):
                 player.publish_clock(message.log_time)
             if not player.sync_stamps:
                 executor.spin_once(timeout_sec=0)
+        group_syncs = group_syncs or message.topic in sync_on
         player.publish(message.topic, message.data)
-    if group_time is not None and player.sync_stamps:
+    if group_syncs and player.sync_stamps:
         wait_for_sync(executor, player, group_time, args.sync_timeout)
     return group_time
 
@@ -172,6 +179,9 @@ def build_parser():
     parser.add_argument('--remap', nargs='+', default=[], metavar='OLD:=NEW')
     parser.add_argument('--namespace', nargs='+', default=[], metavar='NS')
     parser.add_argument('--sync', nargs='+', default=[], metavar='TOPIC')
+    parser.add_argument('--sync-on', nargs='+', metavar='TOPIC',
+                        help='wait for the sync topics only after log times holding one of '
+                        'these recorded topics (default: any)')
     parser.add_argument('--sync-timeout', type=float, default=10.0, metavar='S')
     parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
                         help='before playing, wait until every publisher has N subscriptions')

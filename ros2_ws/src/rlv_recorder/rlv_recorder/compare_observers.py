@@ -1,0 +1,455 @@
+"""scripts/compare_observers.sh: SESO against STESO on identical recorded inputs; report.md.
+
+Usage::
+
+    scripts/compare_observers.sh [--out DIR] [--duration S] [--gains paper|theory]
+        [--scenarios proposed steso compared] [--replay-from proposed]
+
+(a) Runs the closed loop on the node graph (``scripts/run_sim.sh``, i.e.
+    ``python -m rlv_bringup.launcher``) in each scenario, recording each into
+    ``DIR/bags/<scenario>``.
+(b) Replays one recorded flight's state, guidance and control topics (`INPUT_TOPICS`) into a
+    SESO and a STESO node pair (outer and inner loop) running side by side under the
+    namespaces ``/seso`` and ``/steso`` (``rlv_recorder.replay_node --namespace /seso /steso
+    --sync ...``: lockstep replay, every step waits for the four estimates), records their
+    estimates into ``DIR/bags/replay_observers`` and scores both against the true lumped
+    terms recorded in the flight (``/rlv/truth/*``, docs/architecture.md): estimate minus
+    truth, RMS and max abs per axis, over the whole run and over ``t >= SETTLED_S``.
+    The SESO replay is also checked against the estimates of the original closed loop
+    (same inputs, same code: they agree to ~1e-12; `REPRODUCTION_TOLERANCE` = 1e-9).
+(c) Writes ``DIR/report.md``: Table 2 (``rlv_observer.benchmark``, the SISO test) and Table
+    4 (closed-loop maxima computed from the bags) beside the paper's numbers, the open-loop
+    estimate comparison, and the figures equivalent to Figs. 3-9 made from the bags
+    (`rlv_bringup.core.plots` on `bag_timeseries.bag_to_timeseries`).
+
+Exit status: 0 report written; 1 a run or the replay failed (the report says which);
+2 bad arguments.
+"""
+import argparse
+import copy
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import yaml
+
+from .bag_timeseries import bag_to_timeseries, read_vectors
+from .core.bag_reader import BagReader
+
+SCENARIOS = ('proposed', 'steso', 'compared')
+NAMESPACES = {'seso': '/seso', 'steso': '/steso'}
+INPUT_TOPICS = (
+    '/rlv/state/attitude', '/rlv/state/angular_velocity', '/rlv/state/euler_angles',
+    '/rlv/guidance/attitude_command', '/rlv/guidance/attitude_command_rate',
+    '/rlv/control/rate_command', '/rlv/control/rate_command_rate',
+    '/rlv/control/torque_command',
+)
+ESTIMATES = {'outer': '/rlv/observer/outer/estimate', 'inner': '/rlv/observer/inner/estimate'}
+TRUTHS = {'outer': '/rlv/truth/outer_disturbance', 'inner': '/rlv/truth/inner_disturbance'}
+UNITS = {'outer': 'rad/s', 'inner': 'rad/s^2'}
+SETTLED_S = 5.0  # s: error window after the initial transient (paper: 1.6 s / 1.8 s)
+REPRODUCTION_TOLERANCE = 1e-9
+PAPER_TABLE_4 = {'proposed': (1.028, 0.18, 0.89), 'compared': (7.2, 0.8, 1.0)}
+PAPER_TABLE_2 = {'seso': 0.1292, 'steso': -0.3081}
+
+
+class CompareError(RuntimeError):
+    """A step of the pipeline failed; the message names it and its log."""
+
+
+def _run(argv, log_path, timeout):
+    with open(log_path, 'wb') as log:
+        proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+        try:
+            return proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            _stop(proc)
+            raise CompareError(f'{argv[2]} did not finish in {timeout:g} s (log {log_path})')
+
+
+def _stop(proc, grace=(2.0, 1.5, 1.0)):
+    """SIGINT -> SIGTERM -> SIGKILL to the child's process group."""
+    import signal
+    for signum, wait in zip((signal.SIGINT, signal.SIGTERM, signal.SIGKILL), grace):
+        if proc.poll() is not None:
+            return proc.returncode
+        try:
+            os.killpg(proc.pid, signum)
+        except ProcessLookupError:
+            return proc.poll()
+        try:
+            return proc.wait(timeout=wait)
+        except subprocess.TimeoutExpired:
+            continue
+    return proc.wait()
+
+
+def run_flights(out, scenarios, duration, gains, timeout):
+    """(a): one recorded closed-loop flight per scenario; returns {scenario: exit code}."""
+    codes = {}
+    for name in scenarios:
+        run_dir = os.path.join(out, 'runs', name)
+        bag = os.path.join(out, 'bags', name)
+        os.makedirs(run_dir, exist_ok=True)
+        argv = [sys.executable, '-m', 'rlv_bringup.launcher', '--scenario', name,
+                '--record', bag, '--run-dir', run_dir, '--quiet',
+                '--summary', os.path.join(run_dir, 'summary.json')]
+        if duration is not None:
+            argv += ['--duration', str(duration)]
+        if gains:
+            argv += ['--gains', gains]
+        start = time.monotonic()
+        codes[name] = _run(argv, os.path.join(out, 'runs', f'{name}.log'), timeout)
+        print(f'compare_observers: {name}: exit {codes[name]} after '
+              f'{time.monotonic() - start:.1f} s', flush=True)
+    return codes
+
+
+def replay_params(run_params_path, target):
+    """The run's parameter file with the observer blocks also under /seso and /steso."""
+    with open(run_params_path, encoding='utf-8') as handle:
+        params = yaml.safe_load(handle)
+    out = {'/**': params['/**']}
+    for ns in NAMESPACES.values():
+        for loop in ('outer', 'inner'):
+            # A copy each: the rcl YAML parser rejects YAML aliases.
+            out[f'{ns}/{loop}_observer'] = copy.deepcopy(params[f'{loop}_observer'])
+    with open(target, 'w', encoding='utf-8') as handle:
+        yaml.safe_dump(out, handle, sort_keys=False)
+    return target
+
+
+def observer_argv(kind, loop, params_file):
+    """An observer node under /<kind>, every topic remapped into the namespace."""
+    ns = NAMESPACES[kind]
+    argv = [sys.executable, '-m', 'rlv_observer.observer_node', kind, '--ros-args',
+            '-r', f'__node:={loop}_observer', '-r', f'__ns:={ns}',
+            '--params-file', params_file, '-p', f'loop:={loop}']
+    for topic in INPUT_TOPICS + tuple(ESTIMATES.values()):
+        argv += ['-r', f'{topic}:={ns}{topic}']
+    return argv
+
+
+def replay_observers(out, source_bag, run_params, timeout):
+    """(b): replay the inputs into SESO and STESO side by side; returns the estimates bag."""
+    work = os.path.join(out, 'runs', 'replay_observers')
+    os.makedirs(work, exist_ok=True)
+    params_file = replay_params(run_params, os.path.join(work, 'params.yaml'))
+    bag = os.path.join(out, 'bags', 'replay_observers')
+    estimate_topics = [ns + topic for ns in NAMESPACES.values() for topic in ESTIMATES.values()]
+    ready = os.path.join(work, 'recorder.ready')
+    procs = []
+
+    def start(name, argv):
+        log = open(os.path.join(work, f'{name}.log'), 'wb')
+        procs.append((name, subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
+                                             start_new_session=True)))
+        log.close()
+        return procs[-1][1]
+
+    try:
+        recorder = start('recorder', [
+            sys.executable, '-m', 'rlv_recorder.recorder_node', bag, '--ready-file', ready,
+            '--topics', *estimate_topics, '--no-contract-topics'])
+        deadline = time.monotonic() + 30
+        while not os.path.exists(ready):
+            if recorder.poll() is not None or time.monotonic() > deadline:
+                raise CompareError(f'the estimate recorder did not start (log {work})')
+            time.sleep(0.05)
+        observers = [start(f'{kind}_{loop}', observer_argv(kind, loop, params_file))
+                     for kind in NAMESPACES for loop in ('outer', 'inner')]
+        time.sleep(2.0)  # discovery: the recorder subscribes to the estimate topics
+        dead = [name for name, proc in procs if proc.poll() is not None]
+        if dead:
+            raise CompareError(f'{", ".join(dead)} exited at start (logs in {work})')
+        replay = start('replay', [
+            sys.executable, '-m', 'rlv_recorder.replay_node', source_bag,
+            '--topics', *INPUT_TOPICS, '--namespace', *NAMESPACES.values(), '--clock',
+            '--as-fast-as-possible', '--sync', *estimate_topics,
+            '--sync-on', '/rlv/state/attitude', '--wait-for-subscribers', '1'])
+        code = replay.wait(timeout=timeout)
+        if code != 0:
+            raise CompareError(f'replay exited with code {code} (log {work}/replay.log)')
+        for observer in observers:
+            try:
+                observer.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                pass
+        time.sleep(0.5)
+        _stop(recorder)
+    finally:
+        for _, proc in procs:
+            _stop(proc)
+    return bag
+
+
+def align(truth, estimate):
+    """(t [s], truth, estimate) on the stamps both have."""
+    (t_stamps, t_values), (e_stamps, e_values) = truth, estimate
+    common, ti, ei = np.intersect1d(t_stamps, e_stamps, return_indices=True)
+    return common / 1e9, t_values[ti], e_values[ei]
+
+
+def error_stats(t, truth, estimate, t_from=0.0):
+    """RMS and max abs of estimate - truth per axis (and overall) over t >= t_from."""
+    mask = t >= t_from
+    err = estimate[mask] - truth[mask]
+    if not len(err):
+        return None
+    return {'rms': float(np.sqrt(np.mean(err ** 2))),
+            'max_abs': float(np.max(np.abs(err))),
+            'per_axis_rms': [float(v) for v in np.sqrt(np.mean(err ** 2, axis=0))],
+            'per_axis_max_abs': [float(v) for v in np.max(np.abs(err), axis=0)],
+            'samples': int(mask.sum())}
+
+
+def score(flight_bag, estimates_bag):
+    """(scores dict, aligned series for the figures) of the replayed estimates."""
+    flight = BagReader(flight_bag)
+    estimates = BagReader(estimates_bag)
+    scores, series = {}, {}
+    for loop in ('outer', 'inner'):
+        truth = read_vectors(flight, TRUTHS[loop])
+        for kind, ns in NAMESPACES.items():
+            topic = ns + ESTIMATES[loop]
+            if topic not in estimates.topics:
+                raise CompareError(f'the replay recorded no {topic}')
+            t, true_values, est = align(truth, read_vectors(estimates, topic))
+            series[(loop, kind)] = (t, true_values, est)
+            scores.setdefault(loop, {})[kind] = {
+                'whole': error_stats(t, true_values, est),
+                f't_ge_{SETTLED_S:g}s': error_stats(t, true_values, est, SETTLED_S),
+            }
+        # Reproduction: SESO replayed vs the estimates the closed loop itself recorded.
+        if ESTIMATES[loop] in flight.topics:
+            original = read_vectors(flight, ESTIMATES[loop])
+            replayed = read_vectors(estimates, NAMESPACES['seso'] + ESTIMATES[loop])
+            _, a, b = align(original, replayed)
+            scores[loop]['seso_vs_closed_loop_max_abs_diff'] = \
+                float(np.max(np.abs(a - b))) if len(a) else None
+            scores[loop]['compared_steps'] = int(len(a))
+    return scores, series
+
+
+def plot_estimates(series, path):
+    """Open-loop comparison figure: truth, SESO and STESO estimates, both loops, 3 axes."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    deg = math.degrees(1.0)
+    fig, axes = plt.subplots(3, 2, figsize=(12.0, 7.5), sharex=True)
+    for col, loop in enumerate(('outer', 'inner')):
+        t, truth, seso = series[(loop, 'seso')]
+        t2, _, steso = series[(loop, 'steso')]
+        unit = 'deg/s' if loop == 'outer' else 'deg/s$^2$'
+        symbol = r'\Delta f' if loop == 'outer' else r'\Delta d'
+        for row, axis in enumerate('xyz'):
+            ax = axes[row, col]
+            ax.plot(t, truth[:, row] * deg, 'k', lw=1.2, label='truth')
+            ax.plot(t, seso[:, row] * deg, 'C0--', lw=1.0, label='SESO')
+            ax.plot(t2, steso[:, row] * deg, 'C3:', lw=1.0, label='STESO')
+            ax.set_ylabel(f'${symbol}_{axis}$ [{unit}]')
+            ax.grid(True, alpha=0.3)
+        axes[0, col].set_title(f'{loop} loop, identical recorded inputs')
+        axes[-1, col].set_xlabel('t [s]')
+    axes[0, 0].legend(loc='best', fontsize='small')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def table4(out, scenarios):
+    """{scenario: summary} computed from each recorded flight (bag -> TimeSeries)."""
+    from rlv_bringup.core import summary as summary_mod
+    from .plot_bag import step_of
+    results = {}
+    for name in scenarios:
+        bag = os.path.join(out, 'bags', name)
+        if not os.path.isdir(bag):
+            continue
+        series = bag_to_timeseries(bag)
+        if len(series) == 0:
+            continue
+        scenario = {'name': name, 'dt': step_of(series['t']), 'source': bag}
+        results[name] = summary_mod.summarize(series, scenario, 0.0)
+    return results
+
+
+def run_table2(out):
+    """Table 2 and Fig. 3 from engineer A's SISO benchmark; None when it fails."""
+    path = os.path.join(out, 'table2.json')
+    fig = os.path.join(out, 'figures', 'fig3_siso_observers.png')
+    code = _run([sys.executable, '-m', 'rlv_observer.benchmark', '--json', path, '--plot', fig],
+                os.path.join(out, 'runs', 'benchmark.log'), 600)
+    if code != 0 or not os.path.isfile(path):
+        return None
+    with open(path, encoding='utf-8') as handle:
+        return json.load(handle)
+
+
+def _fmt(value, digits=4):
+    return '-' if value is None else f'{value:.{digits}g}'
+
+
+def write_report(out, args, codes, t2, t4, scores, figures, problems):
+    """DIR/report.md."""
+    lines = ['# SESO vs STESO: closed loop and identical recorded inputs', '',
+             f'Generated by `scripts/compare_observers.sh` ({time.strftime("%Y-%m-%d %H:%M")}); '
+             f'duration {args.duration if args.duration is not None else "scenario default"} '
+             f's, gains `{args.gains or "paper"}`. Every number below is computed from the '
+             'recorded bags under `bags/` (figures too); the paper\'s numbers are shown '
+             'beside them, never used.', '']
+    if problems:
+        lines += ['**Problems:** ' + '; '.join(problems), '']
+    lines += ['## Runs', '', '| scenario | run_sim exit | bag |', '|---|---|---|']
+    for name, code in codes.items():
+        lines.append(f'| {name} | {code} | `bags/{name}` |')
+    lines += ['', '## Table 2: SISO observer test (Sec. V), signed max estimation error', '']
+    if t2:
+        lines += ['| observer | whole [0,40] s | constant [10,20) s | cosine [20,40] s | paper |',
+                  '|---|---|---|---|---|']
+        for kind in ('seso', 'steso'):
+            row = t2.get(kind, {})
+            lines.append(f'| {kind.upper()} | {_fmt(row.get("whole"))} | '
+                         f'{_fmt(row.get("constant"))} | {_fmt(row.get("cosine"))} | '
+                         f'{PAPER_TABLE_2[kind]} |')
+        lines += ['', 'From `python -m rlv_observer.benchmark --json` (engineer A; window '
+                  'definitions in its docstring). Any observer\'s error at the step t = 10 s '
+                  'is at least the step cos(20) = 0.408 (DESIGN-NOTES sec. 2).', '']
+    else:
+        lines += ['(the SISO benchmark failed; see `runs/benchmark.log`)', '']
+    lines += ['## Table 4: max |attitude error| [deg] of the closed loop, from the bags', '',
+              '| scenario | alpha | beta | gamma | paper alpha | paper beta | paper gamma |',
+              '|---|---|---|---|---|---|---|']
+    for name, summary in t4.items():
+        err = summary['max_abs_attitude_error_deg']
+        paper = PAPER_TABLE_4.get(name, (None, None, None))
+        lines.append(f'| {name} | {_fmt(err["alpha"])} | {_fmt(err["beta"])} | '
+                     f'{_fmt(err["gamma"])} | {_fmt(paper[0])} | {_fmt(paper[1])} | '
+                     f'{_fmt(paper[2])} |')
+    lines += ['', 'Whole run, errors wrapped to [-180, 180) deg (`rlv_bringup.core.summary`). '
+              'The paper\'s "compared controller" is its ref. [1] + STESO; ours is the '
+              '`compared` scenario (docs/scenarios.md).', '']
+    if scores:
+        lines += ['## Open loop: SESO and STESO on identical recorded inputs', '',
+                  f'Inputs replayed from `bags/{args.replay_from}`; estimate minus the recorded '
+                  'truth (`/rlv/truth/*`), per step.', '',
+                  '| loop | observer | RMS whole | max abs whole | '
+                  f'RMS t >= {SETTLED_S:g} s | max abs t >= {SETTLED_S:g} s | unit |',
+                  '|---|---|---|---|---|---|---|']
+        key = f't_ge_{SETTLED_S:g}s'
+        for loop in ('outer', 'inner'):
+            for kind in ('seso', 'steso'):
+                whole, late = scores[loop][kind]['whole'], scores[loop][kind][key]
+                lines.append(
+                    f'| {loop} | {kind.upper()} | {_fmt(whole and whole["rms"])} | '
+                    f'{_fmt(whole and whole["max_abs"])} | {_fmt(late and late["rms"])} | '
+                    f'{_fmt(late and late["max_abs"])} | {UNITS[loop]} |')
+        lines += ['']
+        for loop in ('outer', 'inner'):
+            diff = scores[loop].get('seso_vs_closed_loop_max_abs_diff')
+            lines.append(f'- {loop} loop: SESO replayed vs the closed loop\'s own estimates: max '
+                         f'|difference| = {_fmt(diff, 3)} over '
+                         f'{scores[loop].get("compared_steps")} steps '
+                         f'(tolerance {REPRODUCTION_TOLERANCE:g}).')
+        lines += ['']
+    lines += ['## Figures', '']
+    for title, path in figures:
+        lines += [f'### {title}', '', f'![{title}]({os.path.relpath(path, out)})', '']
+    with open(os.path.join(out, 'report.md'), 'w', encoding='utf-8') as handle:
+        handle.write('\n'.join(lines) + '\n')
+    return os.path.join(out, 'report.md')
+
+
+def make_figures(out, t4_scenarios, series):
+    from rlv_bringup.core import plots
+    figures = []
+    fig_dir = os.path.join(out, 'figures')
+    fig3 = os.path.join(fig_dir, 'fig3_siso_observers.png')
+    if os.path.isfile(fig3):
+        figures.append(('Fig. 3: SISO observer test', fig3))
+    runs = {}
+    for name in t4_scenarios:
+        runs[name] = bag_to_timeseries(os.path.join(out, 'bags', name))
+    if 'proposed' in runs:
+        paths = plots.plot_run(runs['proposed'], os.path.join(fig_dir, 'proposed'),
+                               label='proposed (from bag)')
+        titles = ('Fig. 4: trajectory', 'Fig. 5: attitude', 'Fig. 6: tracking error',
+                  'Fig. 7: body rates', 'Fig. 8: control torque', 'Fig. 9: velocities',
+                  'Outer observer in the loop', 'Inner observer in the loop')
+        figures += list(zip(titles, paths))
+    if len(runs) > 1:
+        figures.append(('Figs. 5-6: scenarios overlaid', plots.plot_comparison(
+            runs, fig_dir, name='scenarios_attitude')))
+    if series:
+        figures.append(('Open loop: SESO vs STESO on identical inputs', plot_estimates(
+            series, os.path.join(fig_dir, 'open_loop_estimates.png'))))
+    return figures
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog='scripts/compare_observers.sh',
+                                     description=__doc__.split('\n')[0])
+    parser.add_argument('--out', default=None, help='output directory (default runs/compare_*)')
+    parser.add_argument('--duration', type=float, default=None,
+                        help='simulated seconds per flight (default: the scenario, 500 s)')
+    parser.add_argument('--gains', default=None, help='paper | theory')
+    parser.add_argument('--scenarios', nargs='+', default=list(SCENARIOS), choices=SCENARIOS)
+    parser.add_argument('--replay-from', default='proposed', choices=SCENARIOS,
+                        help='flight whose inputs are replayed into both observers')
+    parser.add_argument('--timeout', type=float, default=3600.0,
+                        help='wall-time limit of each run and of the replay [s]')
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    if args.replay_from not in args.scenarios:
+        print('compare_observers: error: --replay-from must be one of --scenarios',
+              file=sys.stderr)
+        return 2
+    root = os.environ.get('RLV_ROOT') or os.getcwd()
+    out = os.path.abspath(args.out or os.path.join(
+        root, 'runs', time.strftime('compare_%Y%m%d_%H%M%S')))
+    if os.path.exists(os.path.join(out, 'bags')):
+        print(f'compare_observers: error: {out}/bags exists; choose a new --out',
+              file=sys.stderr)
+        return 2
+    for sub in ('runs', 'bags', 'figures'):
+        os.makedirs(os.path.join(out, sub), exist_ok=True)
+    problems = []
+    codes = run_flights(out, args.scenarios, args.duration, args.gains, args.timeout)
+    problems += [f'run_sim {n} exited {c} (runs/{n}.log)' for n, c in codes.items() if c]
+    scores, series = None, None
+    source = os.path.join(out, 'bags', args.replay_from)
+    try:
+        estimates = replay_observers(out, source, os.path.join(
+            out, 'runs', args.replay_from, 'params.yaml'), args.timeout)
+        scores, series = score(source, estimates)
+        with open(os.path.join(out, 'open_loop_scores.json'), 'w', encoding='utf-8') as f:
+            json.dump(scores, f, indent=2)
+    except (CompareError, OSError, subprocess.SubprocessError) as exc:
+        problems.append(f'open-loop replay: {exc}')
+    t2 = run_table2(out)
+    if t2 is None:
+        problems.append('SISO benchmark failed (runs/benchmark.log)')
+    t4 = table4(out, args.scenarios)
+    with open(os.path.join(out, 'table4.json'), 'w', encoding='utf-8') as handle:
+        json.dump({n: s['max_abs_attitude_error_deg'] for n, s in t4.items()}, handle,
+                  indent=2)
+    figures = make_figures(out, list(t4), series)
+    report = write_report(out, args, codes, t2, t4, scores, figures, problems)
+    print(f'compare_observers: wrote {report}')
+    for problem in problems:
+        print(f'compare_observers: problem: {problem}', file=sys.stderr)
+    return 1 if problems else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
