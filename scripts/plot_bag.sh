@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The standard figures (Figs. 4-9, observers) and summary.json of any recorded run.
-# Usage: scripts/plot_bag.sh --help
+# Usage: scripts/plot_bag.sh BAG [--out DIR] [--prefix NS] [--torque-limit N_M]
 source "$(dirname "$0")/env.sh"
 rlv_ensure_setup
 exec python -m rlv_recorder.plot_bag "$@"

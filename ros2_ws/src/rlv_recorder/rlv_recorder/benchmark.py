@@ -73,8 +73,8 @@ def recorder_throughput(directory, steps):
     counts = os.path.join(directory, 'published.json')
     env = dict(os.environ)
     recorder = subprocess.Popen([sys.executable, '-m', 'rlv_recorder.recorder_node', bag,
-                                 '--ready-file', ready, '--log-time', 'wall'], env=env, stdout=subprocess.DEVNULL,
-                                start_new_session=True)
+                                 '--ready-file', ready, '--log-time', 'wall'],
+                                env=env, stdout=subprocess.DEVNULL, start_new_session=True)
     try:
         _wait_file(ready, recorder)
         subprocess.run([sys.executable, '-m', 'rlv_recorder.synthetic_publisher', '--steps',
