@@ -357,3 +357,34 @@ def test_removing_the_summary_still_reads(tmp_path, complete_bag):
     reader = bag_reader.BagReader(damaged)
     assert reader.status == 'recovered'
     assert reader.message_count == 750
+
+
+def test_disk_full_mid_run_stops_writing_with_a_clear_error(tmp_path):
+    """ENOSPC while recording: the writer thread keeps running (no crash), stops writing,
+    keeps the complete chunks readable and reports the cause (recorder exit status 3)."""
+    import errno
+    from rlv_recorder.recorder_node import WriterThread
+
+    class FullDisk(bag_writer.BagWriter):
+        def write(self, *args, **kwargs):
+            if self.message_count >= 120:
+                raise OSError(errno.ENOSPC, 'No space left on device')
+            super().write(*args, **kwargs)
+
+    writer = FullDisk(str(tmp_path / 'run'), chunk_span_ns=500_000_000)
+    thread = WriterThread(writer, 'sim')
+    thread.start()
+    thread.queue.append(('topic', '/rlv/state/attitude', VECTOR, DATA_QOS))
+    for step in range(200):
+        msg = Vector3Stamped()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = stamp_of(step)
+        thread.queue.append(('msg', '/rlv/state/attitude', serialize_message(msg),
+                             0, 0, step + 1))
+    thread.finish.set()
+    thread.join(timeout=10)
+    assert not thread.is_alive()
+    assert 'No space left on device' in thread.error
+    assert thread.written['/rlv/state/attitude'] == 120
+    reader = bag_reader.BagReader(tmp_path / 'run')
+    assert reader.status == 'recovered'
+    assert reader.message_count == 100  # the complete chunks (0.5 s each) before the error
