@@ -131,30 +131,44 @@ def test_sigterm_finalises_and_stop_after_clock(tmp_path, ros_domain_id):
 
 def test_sigkill_leaves_a_readable_bag_losing_at_most_the_last_chunk(tmp_path,
                                                                       ros_domain_id):
+    """A second recorder, not killed, is the reference of what was published when."""
     bag = tmp_path / 'killed'
     shm_before = shm_snapshot()
     with ProcessGroup() as group:
         recorder = start_recorder(group, bag)
-        publisher, _ = run_publisher(group, tmp_path, 600, 100)
-        time.sleep(3.5)
+        reference = start_recorder(group, tmp_path / 'reference', name='reference')
+        publisher, _ = run_publisher(group, tmp_path, 600, 100, subscribers=2,
+                                     extra=LOSSLESS_QOS)
+        mcap = bag / 'killed_0.mcap'
+        deadline = time.monotonic() + 60
+        while mcap.stat().st_size < 4096:  # the first chunk is on disk: data flows
+            assert time.monotonic() < deadline, 'no data recorded\n' + group.logs()
+            time.sleep(0.05)
+        time.sleep(2.5)
         assert publisher.poll() is None, 'publisher ended before the kill\n' + group.logs()
+        kill_ns = time.time_ns()
         recorder.signal_group(signal.SIGKILL)
         group.wait(recorder, 10)
-        group.wait(publisher, 30)
+        assert group.wait(publisher, 30) == 0, group.logs()
+        time.sleep(0.3)
+        group.interrupt(reference)
+        assert group.wait(reference, 30) == 0, group.logs()
     clean_zombie_shm(shm_before)
     assert not (bag / 'metadata.yaml').exists()
     reader = bag_reader.BagReader(bag)
     assert reader.status == 'recovered'
-    attitude = [deserialize_message(m.data, Vector3Stamped)
-                for m in reader.messages(['/rlv/state/attitude'])]
-    names = synthetic_publisher.vector_topics()
-    # A gap-free prefix with the published values ...
-    assert [m.vector.x for m in attitude] == [
-        synthetic_publisher.expected_vector(names.index('/rlv/state/attitude'), k)[0]
-        for k in range(len(attitude))]
-    # ... reaching to within one chunk (1 s of data, plus the publisher's 0.3 s start-up
-    # margin and scheduling slack) of the kill, i.e. ~3.5 s of a 100 steps/s flight.
-    assert len(attitude) >= 100 * (3.5 - 0.3 - 1.0 - 0.5)
+    full = bag_reader.BagReader(tmp_path / 'reference')
+    topic = '/rlv/state/attitude'
+    recovered = [m.data for m in reader.messages([topic])]
+    published = list(full.messages([topic]))
+    # A gap-free prefix of what was published, with the published bytes ...
+    assert recovered == [m.data for m in published[:len(recovered)]]
+    # ... holding everything published more than one chunk (1 s of wall or log time) plus
+    # 0.5 s of scheduling slack before the kill (publish_time = source wall time).
+    older = [m for m in published if m.publish_time <= kill_ns - 1_500_000_000]
+    assert len(older) >= 50, 'the publisher had barely started before the kill'
+    assert len(recovered) >= len(older)
+    assert len(recovered) < len(published)
     # The independent mcap reader (linear) recovers the same count.
     with open(reader.mcap_path, 'rb') as handle:
         count = 0

@@ -13,7 +13,7 @@ an ``.mcap`` (a recorder killed before writing metadata.yaml), or an ``.mcap`` f
   ``'recovered'`` and `recovery` says how many bytes and messages were usable.
 
 Errors are `BagError` subclasses whose messages name the path and the cause: `NotABagError`
-(no MCAP file / not MCAP / wrong profile), `CorruptBagError` (nothing readable),
+(no MCAP file / not MCAP / wrong profile), `CorruptBagError` (unreadable header, damaged chunk),
 `MissingTopicsError` (asked-for topics absent; ``.missing`` lists them).
 """
 import glob
@@ -253,9 +253,7 @@ class BagReader:
             except Exception as exc:  # noqa: BLE001 -- truncation shows as many error kinds
                 error = f'{type(exc).__name__} {exc}'.strip()
             position = max(position, 0)
-        if not messages and not self.topics:
-            raise CorruptBagError(f'{self.mcap_path}: no complete chunk could be read '
-                                  f'({error}); nothing to recover')
+        # No complete chunk at all (killed within its first second) is still a bag: empty.
         # Stable sort: log-time order, ties in file order (as the indexed reader).
         messages.sort(key=lambda m: m.log_time)
         self._recovered = messages
