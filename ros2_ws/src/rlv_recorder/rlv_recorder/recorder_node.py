@@ -193,6 +193,8 @@ class Recorder(Node):
             if not self._wanted(topic) or not types:
                 continue
             offers = self._offers(topic)
+            if not offers:
+                continue  # only subscribers so far: wait for a publisher to adapt to
             if topic not in self._subs:
                 self._subscribe(topic, types[0], request_qos(offers))
             elif offers and not _compatible(self._requested[topic], offers):
