@@ -17,16 +17,18 @@ EXACT = 1e-12
 LAWS = ['proposed', 'compared']
 
 
-def outer_gains(law='proposed', gamma=0.5):
+def outer_gains(law='proposed', gamma=0.5, discretization='implicit', **limits):
     return OuterControllerGains(k=2.0, k1=2.0, k2=4.0, k3=1.0, k4=0.5, gamma=gamma,
-                                epsilon=0.01, law=law)
+                                epsilon=0.01, law=law, discretization=discretization, **limits)
 
 
-def inner_gains(law='proposed', limit=np.inf, anti_windup=True, feed_forward=True):
+def inner_gains(law='proposed', limit=np.inf, anti_windup=True, feed_forward=True,
+                discretization='implicit'):
     return InnerControllerGains(k=15.0, k1=5.0, k2=4.5, k3=0.2, k4=0.2, gamma=0.5,
                                 epsilon=0.01, inertia=J0, torque_limit=(limit,) * 3, law=law,
                                 anti_windup=anti_windup,
-                                use_rate_command_derivative=feed_forward)
+                                use_rate_command_derivative=feed_forward,
+                                discretization=discretization)
 
 
 def _random_r(rng):
@@ -38,11 +40,12 @@ def _random_r(rng):
 def test_outer_law_realises_the_reaching_law_23(law):
     """Substituting omega_c into (22) (exact Df_hat) must give (23): the derivation of (24).
 
-    s' = R omega_c + Df - dOmega_d + k sn(e) (proposed; s = e and no sn term when compared)
-    must equal -k1 s/||s||^0.5 - k2 s + chi. Independent recomputation at 1e-12.
+    Explicit discretisation: s' = R omega_c + Df - dOmega_d + k sn(e) (proposed; s = e and
+    no sn term when compared) must equal -k1 s/||s||^0.5 - k2 s + chi at step k.
+    Independent recomputation at 1e-12.
     """
     rng = np.random.default_rng(1)
-    gains = outer_gains(law)
+    gains = outer_gains(law, discretization='explicit')
     ctrl = OuterLoopController(gains)
     for _ in range(5):
         e, rate_d, d_f = rng.normal(size=3) * 0.1, rng.normal(size=3), rng.normal(size=3)
@@ -60,9 +63,9 @@ def test_outer_law_realises_the_reaching_law_23(law):
 
 @pytest.mark.parametrize('law', LAWS)
 def test_inner_law_realises_the_reaching_law_23(law):
-    """(40) with M of (41) corrected gives s_w' = -k1 s/||s||^.5 - k2 s + chi (no limit)."""
+    """(40) with M of (41) corrected gives s_w' = -k1 s/||s||^.5 - k2 s + chi (explicit)."""
     rng = np.random.default_rng(2)
-    gains = inner_gains(law)
+    gains = inner_gains(law, discretization='explicit')
     ctrl = InnerLoopController(gains)
     inertia = np.array(J0)
     for _ in range(5):
@@ -104,9 +107,9 @@ def test_rate_command_rate_is_a_backward_difference_zero_at_first_step():
     np.testing.assert_array_equal(rate, np.zeros(3))
 
 
-def _first_order_run(law, dt, duration=10.0):
+def _first_order_run(law, dt, duration=10.0, discretization='explicit'):
     """e' = u + p(t) with u = omega_c of the outer law (R = I, no estimate of p)."""
-    ctrl = OuterLoopController(outer_gains(law))
+    ctrl = OuterLoopController(outer_gains(law, discretization=discretization))
     e = np.array([0.5, -0.3, 0.2])
     t = np.arange(round(duration / dt)) * dt
     surfaces, errors = np.empty((t.size, 3)), np.empty((t.size, 3))
@@ -173,8 +176,9 @@ def test_torque_is_saturated_and_flagged():
     assert abs(ctrl.last_unsaturated_torque[1]) > 1e4
 
 
-def _saturating_run(anti_windup, duration=8.0, dt=0.01):
-    ctrl = InnerLoopController(inner_gains(limit=2e5, anti_windup=anti_windup))
+def _saturating_run(anti_windup, duration=8.0, dt=0.01, discretization='explicit'):
+    ctrl = InnerLoopController(inner_gains(limit=2e5, anti_windup=anti_windup,
+                                           discretization=discretization))
     omega, omega_c = np.zeros(3), np.array([0.0, 0.3, -0.2])
     inertia = np.array(J0)
     history = []
@@ -298,3 +302,124 @@ def test_phi_identity_used_by_the_inner_law():
     for _ in range(5):
         omega, v = rng.normal(size=3), rng.normal(size=3)
         np.testing.assert_allclose(phi_matrix(omega) @ v, np.cross(v, omega), atol=EXACT)
+
+
+@pytest.mark.parametrize('law', LAWS)
+def test_implicit_outer_law_is_the_backward_euler_step_of_23(law):
+    """Implicit discretisation: with exact Df_hat, s+ = s + dt s' must satisfy (23) at k+1.
+
+    s' = R omega_c + Df - dOmega_d + k sn(e~), with sn(e~) = (I+ - I)/dt read from the
+    surface; then s+ = s + dt (-k1 s+/||s+||^.5 - k2 s+ + chi+), chi+ = chi + dt (-k3
+    s+/||s+|| - k4 s+), and e~ + dt k sn(e~) = e + dt s'_v (the implicit error of step k+1).
+    """
+    rng = np.random.default_rng(11)
+    gains = outer_gains(law)
+    ctrl = OuterLoopController(gains)
+    dt = 0.01
+    for _ in range(6):
+        e, rate_d, d_f = rng.normal(size=3) * 0.05, rng.normal(size=3), rng.normal(size=3)
+        r_matrix = _random_r(rng)
+        s, chi, integral = ctrl.surface.value(e), ctrl.chi, ctrl.surface.integral
+        omega_c, _ = ctrl.step(e, rate_d, r_matrix, d_f, dt)
+        sn_next = (ctrl.surface.integral - integral) / dt
+        k = gains.k if law == 'proposed' else 0.0
+        s_dot = r_matrix @ omega_c + d_f - rate_d + k * sn_next
+        s_next, chi_next = s + dt * s_dot, ctrl.chi
+        norm = np.linalg.norm(s_next)
+        np.testing.assert_allclose(s_dot, -gains.k1 * s_next / norm ** 0.5 - gains.k2 * s_next
+                                   + chi_next, atol=1e-10)
+        np.testing.assert_allclose(chi_next, chi + dt * (-gains.k3 * s_next / norm
+                                                         - gains.k4 * s_next), atol=EXACT)
+        if law == 'proposed':
+            e_next = e + dt * (s_dot - k * sn_next)
+            np.testing.assert_allclose(sn_gamma(e_next, gains.gamma, gains.epsilon), sn_next,
+                                       atol=1e-10)
+
+
+@pytest.mark.parametrize('law', LAWS)
+def test_implicit_reaching_has_no_numerical_chattering(law):
+    """First-order plant e' = u + p: the implicit law reaches s = O(dt |p|) in finite time.
+
+    Measured property of the backward-Euler step (docs/controllers.md): the residual is the
+    one-step effect of the unknown perturbation, dt |p|, so it halves with dt (first order),
+    and the command is smooth: after convergence it changes per step by dt |p'| at most
+    (|p'| <= 0.6 here, what tracking p requires). The explicit law's chattering is shown
+    on the cascade at dt = 0.01 s (tests/test_chattering.py).
+    """
+    residual, jumps = {}, {}
+    for discretization in ('implicit',):
+        for dt in (1e-3, 2e-3):
+            ctrl = OuterLoopController(outer_gains(law, discretization=discretization))
+            e = np.array([0.5, -0.3, 0.2])
+            previous, worst, worst_jump = None, 0.0, 0.0
+            for index in range(round(10.0 / dt)):
+                t_k = index * dt
+                p = np.array([0.5 * np.sin(t_k) + 0.2, 0.3 * np.cos(2.0 * t_k), -0.1])
+                u, _ = ctrl.step(e, np.zeros(3), np.eye(3), np.zeros(3), dt)
+                if t_k >= 6.0:
+                    worst = max(worst, np.max(np.abs(ctrl.last_surface)))
+                    worst_jump = max(worst_jump, np.max(np.abs(u - previous)))
+                previous = u
+                e = e + dt * (u + p)
+            residual[discretization, dt] = worst
+            jumps[discretization, dt] = worst_jump
+    for dt in (1e-3, 2e-3):
+        assert residual['implicit', dt] <= dt * 0.75            # |p| <= 0.7
+        assert jumps['implicit', dt] <= 0.6 * dt * 1.05
+    assert 1.8 < residual['implicit', 2e-3] / residual['implicit', 1e-3] < 2.2
+
+
+def test_implicit_anti_windup_removes_overshoot():
+    with_aw, omega_c = _saturating_run(True, discretization='implicit')
+    without_aw, _ = _saturating_run(False, discretization='implicit')
+
+    def overshoot(history):
+        rates = np.array([h[0] for h in history])
+        return max(np.max(rates[:, 1] - omega_c[1]), np.max(omega_c[2] - rates[:, 2]))
+
+    assert sum(h[2] for h in with_aw) > 50
+    assert overshoot(without_aw) > 0.01
+    assert overshoot(with_aw) < 0.1 * overshoot(without_aw)
+
+
+def test_rate_and_acceleration_limits_bound_the_command_and_hold_integrators():
+    """|omega_c| <= rate_limit and |d omega_c| <= a dt (direction kept); anti-windup holds."""
+    dt, rate_limit, accel = 0.01, (0.2, 0.1, 0.3), (5.0, 1.0, 2.0)
+    ctrl = OuterLoopController(outer_gains(rate_limit=rate_limit, acceleration_limit=accel))
+    free = OuterLoopController(outer_gains())
+    e = np.array([0.3, -0.2, 0.1])
+    previous = np.zeros(3)
+    held = 0
+    for _ in range(800):
+        omega_c, rate = ctrl.step(e, np.zeros(3), np.eye(3), np.zeros(3), dt)
+        unlimited = ctrl.last_unlimited_rate_command
+        assert np.all(np.abs(omega_c) <= np.array(rate_limit) * (1 + 1e-12))
+        assert np.all(np.abs(omega_c - previous) <= np.array(accel) * dt * (1 + 1e-12))
+        if ctrl.limited:
+            held += np.any(ctrl.held_axes)
+            # Direction-preserving when only the magnitude is limited.
+            if np.all(np.abs(omega_c - previous) < np.array(accel) * dt * (1 - 1e-9)):
+                np.testing.assert_allclose(np.cross(omega_c, unlimited), 0.0, atol=1e-12)
+        previous = omega_c
+        e = e + dt * omega_c
+    assert held > 10
+    free_u, _ = free.step(np.array([0.3, -0.2, 0.1]), np.zeros(3), np.eye(3), np.zeros(3), dt)
+    assert np.max(np.abs(free_u)) > max(rate_limit)      # the limit was needed
+    assert np.max(np.abs(e)) < 1e-3                      # and the loop still converged
+
+
+def test_limits_and_discretization_from_params():
+    block = {'law': 'proposed', 'k': 2, 'k1': 2.0, 'k2': 4.0, 'k3': 1.0, 'k4': 0.5,
+             'gamma': 1.5, 'epsilon': 0.01}
+    gains = OuterControllerGains.from_params(block)
+    assert gains.discretization == 'implicit' and gains.anti_windup
+    assert gains.rate_limit == gains.acceleration_limit == (float('inf'),) * 3
+    gains = OuterControllerGains.from_params({
+        **block, 'discretization': 'explicit', 'rate_limit': [0.35] * 3,
+        'acceleration_limit': array.array('d', [4.0, 0.25, 0.25]), 'anti_windup': False})
+    assert gains.discretization == 'explicit' and not gains.anti_windup
+    assert gains.rate_limit == (0.35,) * 3 and gains.acceleration_limit == (4.0, 0.25, 0.25)
+    with pytest.raises(ParamFileError, match=r'outer_controller\.discretization'):
+        OuterControllerGains.from_params({**block, 'discretization': 'rk4'})
+    with pytest.raises(ParamFileError, match=r'outer_controller\.rate_limit'):
+        OuterControllerGains.from_params({**block, 'rate_limit': [0.0, 1.0, 1.0]})

@@ -39,7 +39,12 @@ class PlainSurface:
 
     def reset(self):
         """Nothing to integrate; ``integral`` stays zero (kept for diagnostics symmetry)."""
-        self.integral = np.zeros(self.dim)
+        self._values = [0.0] * self.dim
+
+    @property
+    def integral(self):
+        """Always zeros, shape (dim,)."""
+        return np.zeros(self.dim)
 
     def sn(self, e):
         """No fast-terminal term: zeros."""

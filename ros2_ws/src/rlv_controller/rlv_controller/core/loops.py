@@ -1,22 +1,32 @@
 """Controller adapters: THE functions the controller nodes and the reference loop call.
 
 Signatures are part of the interface contract (docs/architecture.md); keep them stable.
-All vector arguments are float64 arrays of shape (3,), SI units and radians:
+All vector arguments are float64 arrays (or sequences) of shape (3,), SI units and radians:
 ``attitude`` = Omega = (alpha, beta, gamma), ``euler_angles`` = (pitch phi, yaw psi,
 roll gamma), ``angular_velocity`` = omega = (wx, wy, wz) in the body frame.
 
 Each call computes the output of step k and advances the controller's integrators to k+1.
+The adapters validate their inputs once (shape 3, finite) and run the controllers' float
+path (``step_floats``); R of eq. (3) is built inline, as
+``rlv_common.core.com_model.attitude_kinematics_matrix`` builds it.
 """
+import math
+
 import numpy as np
 
-from rlv_common.core.com_model import attitude_kinematics_matrix
+from .super_twisting import check_dt, ControllerInputError, floats3
 
-from .super_twisting import as_vector3, ControllerInputError
+_TWO_PI = 2.0 * math.pi
 
 
 def wrap_angle(angle):
     """Wrap angles to [-pi, pi) (a roll error near +-180 deg must not jump by 2 pi)."""
     return np.remainder(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+
+
+def _wrap(angle):
+    """:func:`wrap_angle` of one float (the same value: Python's % is numpy's remainder)."""
+    return (angle + math.pi) % _TWO_PI - math.pi
 
 
 def outer_control_step(ctrl, attitude, euler_angles, attitude_command, attitude_command_rate,
@@ -43,13 +53,19 @@ def outer_control_step(ctrl, attitude, euler_angles, attitude_command, attitude_
         ``(rate_command, rate_command_rate)``: omega_c [rad/s] and its backward difference
         [rad/s^2] (0 at the first step after reset).
     """
-    attitude = as_vector3(attitude, 'attitude')
-    euler_angles = as_vector3(euler_angles, 'euler_angles')
-    attitude_command = as_vector3(attitude_command, 'attitude_command')
-    error = wrap_angle(attitude - attitude_command)
-    r_matrix = attitude_kinematics_matrix(attitude[0], attitude[1], attitude[2],
-                                          euler_angles[1])
-    return ctrl.step(error, attitude_command_rate, r_matrix, disturbance_estimate, dt)
+    alpha, beta, gamma = floats3(attitude, 'attitude')
+    psi = floats3(euler_angles, 'euler_angles')[1]
+    cmd = floats3(attitude_command, 'attitude_command')
+    command_rate = floats3(attitude_command_rate, 'attitude_command_rate')
+    d_hat = floats3(disturbance_estimate, 'disturbance_estimate')
+    error = (_wrap(alpha - cmd[0]), _wrap(beta - cmd[1]), _wrap(gamma - cmd[2]))
+    tan_beta, tan_psi = math.tan(beta), math.tan(psi)
+    sin_a, cos_a = math.sin(alpha), math.cos(alpha)
+    # R of eq. (3), row by row (com_model.attitude_kinematics_matrix).
+    r_rows = (-tan_beta * cos_a, tan_beta * sin_a, 1.0, sin_a, cos_a, 0.0,
+              1.0, tan_psi * math.sin(gamma), tan_psi * math.cos(gamma))
+    omega_c, rate = ctrl.step_floats(error, command_rate, r_rows, d_hat, check_dt(dt))
+    return np.array(omega_c), np.array(rate)
 
 
 def inner_control_step(ctrl, angular_velocity, rate_command, rate_command_rate,
@@ -73,8 +89,10 @@ def inner_control_step(ctrl, angular_velocity, rate_command, rate_command_rate,
     numpy.ndarray, shape (3,)
         Torque M [N m], limited per axis to the controller's torque_limit.
     """
-    return ctrl.step(angular_velocity, rate_command, rate_command_rate, disturbance_estimate,
-                     dt)
+    return np.array(ctrl.step_floats(
+        floats3(angular_velocity, 'angular_velocity'), floats3(rate_command, 'rate_command'),
+        floats3(rate_command_rate, 'rate_command_rate'),
+        floats3(disturbance_estimate, 'disturbance_estimate'), check_dt(dt)))
 
 
 __all__ = ['outer_control_step', 'inner_control_step', 'wrap_angle', 'ControllerInputError']

@@ -16,10 +16,22 @@ The boundary layer ``epsilon`` replaces sign(e) by a linear ramp near 0 (the pap
 remedy). The integral is advanced by forward Euler, ``I_{k+1} = I_k + dt sn^gamma(e_k)``, and
 may be frozen per axis by the caller (anti-windup, see super_twisting.py).
 
+:func:`implicit_sn` solves the implicit (backward-Euler) equation of the error dynamics on the
+surface, ``y + c sn^gamma(y) = b`` (docs/controllers.md, "discretisation").
+
 Assumptions: elementwise (decoupled) saturation; ``epsilon > 0``, ``gamma > 0``, ``k >= 0``
 (``k = 0`` gives the plain surface ``s = e`` of the compared law).
+
+The NumPy functions (:func:`sat`, :func:`sn_gamma`) are the readable reference; the
+controllers' hot path uses the scalar :func:`sn_scalar` on plain floats (identical values).
 """
+import math
+
 import numpy as np
+
+# Newton iterations of implicit_sn stop when the step is below this relative size.
+_NEWTON_RTOL = 1e-15
+_NEWTON_MAX_ITER = 60
 
 
 class SlidingInputError(ValueError):
@@ -68,6 +80,70 @@ def sn_gamma(e, gamma, eps):
     return np.abs(e) ** gamma * sat(e, eps)
 
 
+def sn_scalar(e, gamma, eps):
+    """:func:`sn_gamma` of one float (no validation; the hot path of the controllers)."""
+    ratio = e / eps
+    if ratio > 1.0:
+        ratio = 1.0
+    elif ratio < -1.0:
+        ratio = -1.0
+    return abs(e) ** gamma * ratio
+
+
+def implicit_sn(b, c, gamma, eps):
+    """Solve ``y + c sn^gamma(y) = b`` for y (the backward-Euler step of ``e' = -k sn(e)``).
+
+    With ``c = k dt`` and ``b = e_k + dt v_k`` the solution is the error of step k+1 of the
+    implicit discretisation; ``sn^gamma`` is odd and increasing, so the solution is unique,
+    has the sign of b and ``|y| <= |b|``.
+
+    Parameters
+    ----------
+    b : float
+    c : float, >= 0
+    gamma, eps : float, > 0
+
+    Returns
+    -------
+    float
+        y (``b`` itself when ``c = 0``).
+
+    Notes
+    -----
+    For ``x = |y|``: outside the boundary layer (``x >= eps``) ``x + c x^gamma = |b|``, inside
+    ``x + (c / eps) x^(gamma + 1) = |b|``. Newton's method converges monotonically from the
+    right on the convex branches (gamma >= 1 outside, always inside) and from the left on the
+    concave one (gamma < 1 outside); gamma = 1 and 0.5 outside have closed forms.
+    """
+    if c == 0.0 or b == 0.0:
+        return b
+    target = abs(b)
+    if target >= eps + c * eps ** gamma:
+        if gamma == 1.0:
+            x = target / (1.0 + c)
+        elif gamma == 0.5:
+            root = 0.5 * (-c + math.sqrt(c * c + 4.0 * target))
+            x = root * root
+        else:
+            x = _newton(target, c, gamma, eps if gamma < 1.0 else target)
+    else:
+        x = _newton(target, c / eps, gamma + 1.0, min(target, eps))
+    return math.copysign(x, b)
+
+
+def _newton(target, coefficient, power, x):
+    """Root of ``x + coefficient x^power = target`` on x > 0 from the start ``x``."""
+    for _ in range(_NEWTON_MAX_ITER):
+        x_pow = x ** power
+        residual = x + coefficient * x_pow - target
+        slope = 1.0 + coefficient * power * x_pow / x
+        step = residual / slope
+        x -= step
+        if abs(step) <= _NEWTON_RTOL * x:
+            break
+    return x
+
+
 class FastTerminalSurface:
     """Stateful surface ``s = e + k * integral(sn^gamma(e))`` of eqs. (21)/(39).
 
@@ -79,6 +155,11 @@ class FastTerminalSurface:
         Exponent and boundary layer of sn^gamma.
     dim : int
         Dimension of e (3 for the vehicle).
+
+    Notes
+    -----
+    The integral is kept as a list of floats (``_values``) that the controllers update in
+    place; :attr:`integral` returns it as an array.
     """
 
     def __init__(self, k, gamma, epsilon, dim=3):
@@ -93,7 +174,16 @@ class FastTerminalSurface:
 
     def reset(self):
         """Zero the integral (s = e at the first step)."""
-        self.integral = np.zeros(self.dim)
+        self._values = [0.0] * self.dim
+
+    @property
+    def integral(self):
+        """The integral of sn^gamma(e), shape (dim,)."""
+        return np.array(self._values)
+
+    @integral.setter
+    def integral(self, value):
+        self._values = [float(v) for v in np.asarray(value, dtype=float).reshape(self.dim)]
 
     def sn(self, e):
         """``sn^gamma(e)`` with this surface's gamma and epsilon."""

@@ -20,7 +20,11 @@ with an artificial estimation error (documented in docs/observers.md). Before th
 update :attr:`estimate_error_state` is zeros.
 
 Inputs and outputs are float64 arrays of shape ``(dim,)``; dim is 3 (vehicle) or 1 (SISO).
+For dim 3 the update runs on plain floats (``update_floats``, subclasses' ``corrections3``);
+the NumPy ``corrections`` are the readable reference and serve dim 1.
 """
+import math
+
 import numpy as np
 
 
@@ -42,7 +46,11 @@ def as_vector(value, dim, name):
 
 def check_dt(dt):
     """Validate a step size [s]."""
-    if isinstance(dt, bool) or not np.isfinite(dt) or dt <= 0.0:
+    try:
+        valid = not isinstance(dt, bool) and 0.0 < dt < math.inf
+    except TypeError:
+        valid = False
+    if not valid:
         raise ObserverInputError(f'dt must be a finite step > 0 s, got {dt!r}')
     return float(dt)
 
@@ -73,26 +81,38 @@ class ExtendedStateObserver:
             Disturbance estimate at step 0 (default zeros).
         """
         self._initialised = initial_estimate is not None
-        self._z_hat = (np.zeros(self.dim) if initial_estimate is None
-                       else as_vector(initial_estimate, self.dim, 'initial_estimate').copy())
-        self._d_hat = (np.zeros(self.dim) if initial_disturbance is None
-                       else as_vector(initial_disturbance, self.dim,
-                                      'initial_disturbance').copy())
-        self.last_error = np.zeros(self.dim)
+        z_hat = (np.zeros(self.dim) if initial_estimate is None
+                 else as_vector(initial_estimate, self.dim, 'initial_estimate'))
+        d_hat = (np.zeros(self.dim) if initial_disturbance is None
+                 else as_vector(initial_disturbance, self.dim, 'initial_disturbance'))
+        # Plain floats: the per-step path never touches numpy.
+        self._z_hat = tuple(z_hat.tolist())
+        self._d_hat = tuple(d_hat.tolist())
+        self._last_error = (0.0,) * self.dim
+
+    @property
+    def last_error(self):
+        """Estimation error E = z_hat - z of the last update, shape (dim,)."""
+        return np.array(self._last_error)
 
     @property
     def estimate_error_state(self):
         """Estimate z_hat of the error state (z11_hat / z21_hat), shape (dim,)."""
-        return self._z_hat.copy()
+        return np.array(self._z_hat)
 
     @property
     def disturbance_estimate(self):
         """Extended state z12_hat / z22_hat: the estimate of Delta f / Delta d, shape (dim,)."""
-        return self._d_hat.copy()
+        return np.array(self._d_hat)
 
     def corrections(self, error):
         """Return ``(c_1, c_2)`` for the estimation error ``E = z_hat - z``; see subclasses."""
         raise NotImplementedError
+
+    def corrections3(self, e0, e1, e2):
+        """:meth:`corrections` of a 3-vector error on floats: two tuples of 3 floats."""
+        c1, c2 = self.corrections(np.array((e0, e1, e2)))
+        return tuple(c1.tolist()), tuple(c2.tolist())
 
     def update(self, z_measured, model_rate, dt):
         """Advance the estimates from step k to k+1 (forward Euler).
@@ -112,16 +132,52 @@ class ExtendedStateObserver:
         numpy.ndarray, shape (dim,)
             The disturbance estimate for step k+1.
         """
+        if self.dim == 3:
+            return np.array(self.update_floats(floats3(z_measured, 'z_measured'),
+                                               floats3(model_rate, 'model_rate'),
+                                               check_dt(dt)))
         z_measured = as_vector(z_measured, self.dim, 'z_measured')
         model_rate = as_vector(model_rate, self.dim, 'model_rate')
         dt = check_dt(dt)
         if not self._initialised:
-            self._z_hat = z_measured.copy()
+            self._z_hat = tuple(z_measured.tolist())
             self._initialised = True
-        error = self._z_hat - z_measured
+        z_hat, d_hat = np.array(self._z_hat), np.array(self._d_hat)
+        error = z_hat - z_measured
         correction_1, correction_2 = self.corrections(error)
-        z_hat_next = self._z_hat + dt * (model_rate + self._d_hat - correction_1)
-        self._d_hat = self._d_hat - dt * correction_2
-        self._z_hat = z_hat_next
-        self.last_error = error
-        return self._d_hat.copy()
+        z_hat_next = z_hat + dt * (model_rate + d_hat - correction_1)
+        d_hat = d_hat - dt * correction_2
+        self._z_hat, self._d_hat = tuple(z_hat_next.tolist()), tuple(d_hat.tolist())
+        self._last_error = tuple(error.tolist())
+        return d_hat.copy()
+
+    def update_floats(self, z_measured, model_rate, dt):
+        """:meth:`update` for dim 3 on validated floats; returns the estimate as a tuple."""
+        if not self._initialised:
+            self._z_hat = z_measured
+            self._initialised = True
+        z0, z1, z2 = self._z_hat
+        d0, d1, d2 = self._d_hat
+        e0, e1, e2 = z0 - z_measured[0], z1 - z_measured[1], z2 - z_measured[2]
+        c1, c2 = self.corrections3(e0, e1, e2)
+        self._z_hat = (z0 + dt * (model_rate[0] + d0 - c1[0]),
+                       z1 + dt * (model_rate[1] + d1 - c1[1]),
+                       z2 + dt * (model_rate[2] + d2 - c1[2]))
+        self._d_hat = d_hat = (d0 - dt * c2[0], d1 - dt * c2[1], d2 - dt * c2[2])
+        self._last_error = (e0, e1, e2)
+        return d_hat
+
+
+def floats3(value, name):
+    """Three finite Python floats from a length-3 sequence, or :class:`ObserverInputError`."""
+    try:
+        x, y, z = value
+        x, y, z = float(x), float(y), float(z)
+    except (TypeError, ValueError):
+        raise ObserverInputError(
+            f'{name} must have shape (3,), got shape {np.shape(value)}') from None
+    # x - x is 0.0 for every finite float and NaN for inf and NaN.
+    if x - x != 0.0 or y - y != 0.0 or z - z != 0.0:
+        raise ObserverInputError(f'{name} must be finite, got {value!r}')
+    return x, y, z
+

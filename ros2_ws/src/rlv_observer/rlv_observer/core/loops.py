@@ -8,12 +8,25 @@ the observer to step k+1. Signatures are part of the interface contract
 All vector arguments are float64 arrays of shape (3,) in SI units and radians:
 ``attitude`` = Omega = (alpha, beta, gamma), ``euler_angles`` = (pitch phi, yaw psi,
 roll gamma), ``angular_velocity`` = omega = (wx, wy, wz) in the body frame.
+
+The adapters validate their inputs once (shape 3, finite) and compute R omega and the
+gyroscopic term on plain floats (the values of ``rlv_common.core.com_model``), then call the
+observer's ``update`` (which takes the float path for dim 3).
 """
+import math
+
 import numpy as np
 
-from rlv_common.core.com_model import attitude_kinematics_matrix, inner_model_rate
+from rlv_common.core.com_model import attitude_kinematics_matrix
 
-from .eso import as_vector
+from .eso import as_vector, floats3
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _wrap(angle):
+    """:func:`wrap_angle` of one float (Python's % is numpy's remainder)."""
+    return (angle + math.pi) % _TWO_PI - math.pi
 
 
 def wrap_angle(angle):
@@ -65,10 +78,19 @@ def outer_observer_update(obs, attitude, angular_velocity, euler_angles, attitud
     numpy.ndarray, shape (3,)
         ``Delta f`` estimate for step k+1 [rad/s].
     """
-    omega = as_vector(angular_velocity, 3, 'angular_velocity')
-    command_rate = as_vector(attitude_command_rate, 3, 'attitude_command_rate')
-    z_measured = attitude_error(attitude, attitude_command)
-    model_rate = kinematics_matrix(attitude, euler_angles) @ omega - command_rate
+    alpha, beta, gamma = floats3(attitude, 'attitude')
+    w0, w1, w2 = floats3(angular_velocity, 'angular_velocity')
+    psi = floats3(euler_angles, 'euler_angles')[1]
+    cmd = floats3(attitude_command, 'attitude_command')
+    rate = floats3(attitude_command_rate, 'attitude_command_rate')
+    z_measured = (_wrap(alpha - cmd[0]), _wrap(beta - cmd[1]), _wrap(gamma - cmd[2]))
+    tan_beta, tan_psi = math.tan(beta), math.tan(psi)
+    sin_a, cos_a = math.sin(alpha), math.cos(alpha)
+    # R omega - dOmega_d/dt, R of eq. (3) row by row (com_model.attitude_kinematics_matrix).
+    model_rate = ((-tan_beta * cos_a) * w0 + (tan_beta * sin_a) * w1 + w2 - rate[0],
+                  sin_a * w0 + cos_a * w1 - rate[1],
+                  w0 + (tan_psi * math.sin(gamma)) * w1 + (tan_psi * math.cos(gamma)) * w2
+                  - rate[2])
     return obs.update(z_measured, model_rate, dt)
 
 
@@ -99,12 +121,16 @@ def inner_observer_update(obs, angular_velocity, rate_command, rate_command_rate
     numpy.ndarray, shape (3,)
         ``Delta d`` estimate for step k+1 [rad/s^2].
     """
-    omega = as_vector(angular_velocity, 3, 'angular_velocity')
-    omega_c = as_vector(rate_command, 3, 'rate_command')
-    omega_c_rate = as_vector(rate_command_rate, 3, 'rate_command_rate')
-    torque = as_vector(torque, 3, 'torque')
-    inertia_diag = as_vector(inertia_diag, 3, 'inertia_diag')
-    if np.any(inertia_diag <= 0.0):
+    w0, w1, w2 = floats3(angular_velocity, 'angular_velocity')
+    c0, c1, c2 = floats3(rate_command, 'rate_command')
+    r0, r1, r2 = floats3(rate_command_rate, 'rate_command_rate')
+    m0, m1, m2 = floats3(torque, 'torque')
+    j0, j1, j2 = floats3(inertia_diag, 'inertia_diag')
+    if not (j0 > 0.0 and j1 > 0.0 and j2 > 0.0):
         raise ValueError(f'inertia_diag must be > 0, got {inertia_diag!r}')
-    model_rate = inner_model_rate(inertia_diag, omega, torque) - omega_c_rate
-    return obs.update(omega - omega_c, model_rate, dt)
+    h0, h1, h2 = j0 * w0, j1 * w1, j2 * w2
+    # J0^-1 Phi J0 omega + J0^-1 M - d omega_c/dt (com_model.inner_model_rate; Phi v = v x w).
+    model_rate = ((w2 * h1 - w1 * h2) / j0 + m0 / j0 - r0,
+                  (w0 * h2 - w2 * h0) / j1 + m1 / j1 - r1,
+                  (w1 * h0 - w0 * h1) / j2 + m2 / j2 - r2)
+    return obs.update((w0 - c0, w1 - c1, w2 - c2), model_rate, dt)

@@ -20,6 +20,7 @@ Parameters (keys of the observer node block): ``steso.beta_1`` .. ``steso.beta_4
 reported by the gain checker).
 """
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -80,3 +81,13 @@ class STESO(ExtendedStateObserver):
         correction_1 = g.beta_1 * signed_power(error, 0.5 * (g.a + 1.0)) + g.beta_2 * error
         correction_2 = g.beta_3 * signed_power(error, g.a) + g.beta_4 * error
         return correction_1, correction_2
+
+    def corrections3(self, e0, e1, e2):
+        """:meth:`corrections` on floats (``sig^p(x) = copysign(|x|^p, x)``)."""
+        g = self.gains
+        p1, p2 = 0.5 * (g.a + 1.0), g.a
+        b1, b2, b3, b4 = g.beta_1, g.beta_2, g.beta_3, g.beta_4
+        copysign = math.copysign
+        c1 = tuple(b1 * copysign(abs(e) ** p1, e) + b2 * e for e in (e0, e1, e2))
+        c2 = tuple(b3 * copysign(abs(e) ** p2, e) + b4 * e for e in (e0, e1, e2))
+        return c1, c2
