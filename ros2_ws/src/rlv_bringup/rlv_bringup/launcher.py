@@ -53,6 +53,7 @@ RECORDER_MODULE = 'rlv_recorder.recorder_node'
 RECORDER_READY_TIMEOUT = 30.0  # s
 END_GRACE = {'lockstep': 10.0, 'realtime': 1.5}  # s for the others after the plant's end
 STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
+CLOCK_DECIMATION = 10  # /clock every 10 steps = 10 Hz sim (docs/node-graph.md)
 
 
 def node_specs(observer, mode):
@@ -338,17 +339,26 @@ def check_divergence(series, skip_incomplete=False):
     checked columns) are not judged, they are counted by the caller.
     """
     from rlv_bringup.core import closed_loop
-    checker = closed_loop.ClosedLoop.__new__(closed_loop.ClosedLoop)
-    checker._bound = math.radians(closed_loop.DIVERGENCE_BOUND_DEG)
     data = series.to_array()
     for index, row in enumerate(data):
         if skip_incomplete and np.isnan(row[:CHECKED_COLUMNS]).any():
             continue
         try:
-            checker.check(row)
+            closed_loop.check_row(row)
         except closed_loop.DivergenceError as err:
             return 'diverged', str(err), index + 1
     return 'ok', '', len(data)
+
+
+def clock_decimation(args, bag_dir):
+    """Steps between two /clock messages: ``--clock-decimation``, else 1 when recording.
+
+    A recorded run keeps /clock at every step so that the bag holds the simulated time of
+    every step (docs/node-graph.md, "Simulated time and /clock").
+    """
+    if args.clock_decimation is not None:
+        return args.clock_decimation
+    return 1 if bag_dir else CLOCK_DECIMATION
 
 
 def build_parser():
@@ -376,6 +386,12 @@ def build_parser():
                         help='lockstep: seconds without progress before the run fails')
     parser.add_argument('--startup-timeout', type=float, default=60.0,
                         help='seconds for every node to come up')
+    parser.add_argument('--clock-decimation', type=int, default=None, metavar='N',
+                        help='publish /clock every N steps (default %d; 1 when recording, '
+                        'so that the bag has the time of every step)' % CLOCK_DECIMATION)
+    parser.add_argument('--codec', choices=('struct', 'rclpy'), default='struct',
+                        help='message (de)serialisation in the nodes: raw CDR with struct '
+                        '(default) or rclpy message objects (diagnostic)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
     return parser
 
@@ -407,6 +423,8 @@ def main(argv=None):
                                  args.params, args.duration)
         if not (args.stall_timeout > 0 and args.startup_timeout > 0):
             raise ValueError('--stall-timeout and --startup-timeout must be > 0')
+        if args.clock_decimation is not None and args.clock_decimation < 1:
+            raise ValueError(f'--clock-decimation must be >= 1, got {args.clock_decimation}')
     except (ValueError, OSError) as err:
         _error(str(err))
         return EXIT_BAD_INPUT
@@ -429,11 +447,12 @@ def execute(run, bag_dir):
     if bag_dir:
         expected.append(topics.RECORDER)
     graph_params = {'mode': args.mode, 'duration': spec.duration_s,
-                    'stall_timeout': args.stall_timeout}
+                    'stall_timeout': args.stall_timeout, 'codec': args.codec}
     node_extra = {
         topics.PLANT: {'expected_nodes': expected, 'latency_report': latency_path,
                        'startup_timeout': args.startup_timeout,
-                       'flow_control_topic': topics.MONITOR_PROGRESS},
+                       'flow_control_topic': topics.MONITOR_PROGRESS,
+                       'clock_decimation': clock_decimation(args, bag_dir)},
         topics.MONITOR: {'output': rows_path},
     }
     params_file = write_params_file(os.path.join(run.run_dir, 'params.yaml'), spec,
@@ -484,6 +503,7 @@ def report(run, rows_path, latency_path, bag_dir, code):
         'recorded_to': bag_dir, 'run_dir': run.run_dir, 'steps': steps,
         'steps_per_s': steps / wall if wall and wall > 0 else None,
         'wall_with_startup_s': run.total_wall,
+        'clock_decimation': clock_decimation(args, bag_dir), 'codec': args.codec,
     }
     if args.mode == 'realtime' and os.path.exists(latency_path):
         with open(latency_path, encoding='utf-8') as stream:

@@ -9,6 +9,11 @@ on stdout let the launcher show simulated time and the real-time factor.
 
 The row is exactly the reference loop's row (``closed_loop.ClosedLoop._row``): the same
 floats in the same columns, so the node graph can be compared with the reference at 1e-9.
+
+The monitor takes 17 messages per step, more than any other node: with the default codec
+(``struct``) it subscribes with ``raw=True`` and reads the stamp and floats straight from the
+CDR bytes (`rlv_common.cdr`), no message objects; ``codec: rclpy`` deserialises as rclpy does
+(same rows bit for bit).
 """
 import math
 import os
@@ -20,6 +25,8 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 
 from rlv_bringup.core import timeseries as tsc
+from rlv_common import cdr
+from rlv_common import conversions as conv
 from rlv_common import topics
 from rlv_common.core.timebase import dt_to_ns, NS_PER_S
 from rlv_common.lockstep import LOCKSTEP, MODES, Watchdog
@@ -71,6 +78,9 @@ class MonitorNode(GraphNode):
         self.stall_timeout = self.declare_number(
             'stall_timeout', 10.0, 'lockstep: wall time without a new complete row [s]',
             positive=True)
+        self.codec = self.declare_choice('codec', cdr.CODEC_STRUCT, cdr.CODECS,
+                                         'message (de)serialisation of the node graph')
+        raw = self.codec == cdr.CODEC_STRUCT
         columns = tsc.STANDARD_COLUMNS
         self.rows = np.full((self.steps, len(columns)), np.nan)
         self.rows[:, columns.index('t')] = np.arange(self.steps) * self.dt
@@ -85,11 +95,14 @@ class MonitorNode(GraphNode):
         for bit, (topic, names) in enumerate(VECTOR_COLUMNS.items()):
             first = index[names[0]]
             self.create_subscription(Vector3Stamped, topic, self._vector_callback(
-                topic, first, 1 << bit, topic in NAN_ALLOWED), LAGGING_QOS)
+                topic, first, 1 << bit, topic in NAN_ALLOWED,
+                cdr.decode_vector if raw else conv.vector_from_msg), LAGGING_QOS, raw=raw)
         self._odometry_bit = 1 << len(VECTOR_COLUMNS)
         self._pos = index[tsc.POSITION_COLUMNS[0]]
         self._vel = index[tsc.VELOCITY_COLUMNS[0]]
-        self.create_subscription(Odometry, topics.ODOMETRY, self._on_odometry, LAGGING_QOS)
+        self._decode_odometry = cdr.decode_odometry if raw else conv.odometry_from_msg
+        self.create_subscription(Odometry, topics.ODOMETRY, self._on_odometry, LAGGING_QOS,
+                                 raw=raw)
         self._progress_pub = self.create_publisher(Vector3Stamped, topics.MONITOR_PROGRESS,
                                                    DATA_QOS)
         self._progress_msg = Vector3Stamped()
@@ -100,15 +113,18 @@ class MonitorNode(GraphNode):
         self.create_wall_timer(self.progress_period, self._progress)
         self.create_wall_timer(0.25, self._check_progress)
 
-    def _vector_callback(self, topic, first, bit, nan_allowed):
+    def _vector_callback(self, topic, first, bit, nan_allowed, decode):
+        """``decode(msg) -> (stamp_ns, (x, y, z))``: CDR bytes or a message object."""
         rows, dt_ns = self.rows, self.dt_ns
         isfinite = math.isfinite
 
         def on_vector(msg):
-            stamp = msg.header.stamp
-            step, remainder = divmod(stamp.sec * NS_PER_S + stamp.nanosec, dt_ns)
-            vector = msg.vector
-            x, y, z = vector.x, vector.y, vector.z
+            try:
+                stamp_ns, (x, y, z) = decode(msg)
+            except cdr.CdrError as err:
+                self._malformed(topic, err)
+                return
+            step, remainder = divmod(stamp_ns, dt_ns)
             if remainder or not (nan_allowed or (isfinite(x) and isfinite(y)
                                                  and isfinite(z))):
                 self._reject(topic, step, (x, y, z))
@@ -123,11 +139,13 @@ class MonitorNode(GraphNode):
         return on_vector
 
     def _on_odometry(self, msg):
-        stamp = msg.header.stamp
-        step, remainder = divmod(stamp.sec * NS_PER_S + stamp.nanosec, self.dt_ns)
-        position = msg.pose.pose.position
-        velocity = msg.twist.twist.linear
-        values = (position.x, position.y, position.z, velocity.x, velocity.y, velocity.z)
+        try:
+            stamp_ns, position, _, velocity, _ = self._decode_odometry(msg)
+        except cdr.CdrError as err:
+            self._malformed(topics.ODOMETRY, err)
+            return
+        step, remainder = divmod(stamp_ns, self.dt_ns)
+        values = position + velocity
         if remainder or not all(math.isfinite(value) for value in values):
             self._reject(topics.ODOMETRY, step, values)
             return
@@ -160,6 +178,9 @@ class MonitorNode(GraphNode):
             self.save()
             self._progress()
             self.finish(f'all {self.steps} rows complete')
+
+    def _malformed(self, topic, err):
+        self.fail(f'{topic}: a message that is not a {topic} message: {err}', EXIT_NON_FINITE)
 
     def _reject(self, topic, step, values):
         self.rejected += 1

@@ -3,7 +3,11 @@
 ``rclpy.init``; build the node; spin; ``except (KeyboardInterrupt, ExternalShutdownException)``;
 ``finally: destroy_node(); rclpy.try_shutdown()``. Spinning uses
 ``rclpy.experimental.EventsExecutor`` looped with ``spin_once(timeout_sec=...)`` (it never runs
-callbacks when spun without a timeout, design notes sec. 7).
+callbacks when spun without a timeout, design notes sec. 7) with
+``spin_until_future_complete(done, timeout_sec=...)``: the executor dispatches events in C++
+until a node ends (`GraphNode.finish` / `fail` complete the future), instead of returning to a
+Python loop after every callback (measured: half the per-message cost of a
+``spin_once(timeout_sec)`` loop, docs/node-graph.md "Speed").
 
 A node ends its own run by calling `GraphNode.finish` (normal end, exit code 0) or
 `GraphNode.fail` (fault: the message names the topic or parameter, exit code non-zero).
@@ -20,6 +24,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 from rcl_interfaces.msg import ParameterDescriptor
 
 EXIT_OK = 0
@@ -28,7 +33,7 @@ EXIT_BAD_PARAMETER = 2
 EXIT_STALLED = 3
 EXIT_NON_FINITE = 4
 
-SPIN_TIMEOUT = 0.05  # s: bounds the reaction time to finish()/fail() and to shutdown
+SPIN_TIMEOUT = 0.5  # s: re-checks rclpy.ok() (shutdown also wakes the executor at once)
 FLUSH_TIMEOUT = 2.0  # s: the most a finishing node waits for its last messages' acks
 
 
@@ -55,6 +60,11 @@ class GraphNode(Node):
         self.exit_code = EXIT_OK
         self.fault_message = ''
         self._wall_clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self._done_listeners = []
+
+    def add_done_listener(self, listener):
+        """Call ``listener(node)`` when the node ends its run (finish or fail)."""
+        self._done_listeners.append(listener)
 
     # -- parameters -------------------------------------------------------------------------
     def declare(self, name, default, description, read_only=True):
@@ -103,7 +113,7 @@ class GraphNode(Node):
         """End the run normally (exit code 0)."""
         if message:
             self.get_logger().info(message)
-        self.done = True
+        self._set_done()
 
     def fail(self, message, exit_code=EXIT_FAULT):
         """End the run with an error message naming the cause (non-zero exit code)."""
@@ -112,19 +122,33 @@ class GraphNode(Node):
             self.exit_code = exit_code
             self.get_logger().error(message)
             print(f'{self.get_name()}: ERROR: {message}', file=sys.stderr, flush=True)
+        self._set_done()
+
+    def _set_done(self):
         self.done = True
+        for listener in self._done_listeners:
+            listener(self)
 
 
 def spin_nodes(nodes, executor_kind='events', spin_timeout=SPIN_TIMEOUT):
-    """Spin until every node is done or rclpy shuts down; returns the worst exit code."""
+    """Spin until every node is done (or one failed) or rclpy shuts down.
+
+    Returns the worst exit code.
+    """
     executor = make_executor(executor_kind)
+    ended = Future()
+
+    def on_done(_node=None):
+        if not ended.done() and (all(node.done for node in nodes)
+                                 or any(node.exit_code for node in nodes)):
+            ended.set_result(True)
     for node in nodes:
         executor.add_node(node)
+        node.add_done_listener(on_done)
+    on_done()
     try:
-        while rclpy.ok() and not all(node.done for node in nodes):
-            executor.spin_once(timeout_sec=spin_timeout)
-            if any(node.exit_code for node in nodes):
-                break
+        while rclpy.ok() and not ended.done():
+            executor.spin_until_future_complete(ended, timeout_sec=spin_timeout)
         if rclpy.ok():
             flush_publishers(nodes)
     finally:

@@ -25,7 +25,7 @@ DEFAULTS_FILE = 'paper.yaml'
 # Shared keys of the /** block and the node graph's own keys are declared by the nodes.
 GRAPH_KEYS = ('dt', 'mode', 'use_sim_time', 'duration', 'stall_timeout', 'startup_timeout',
               'expected_nodes', 'latency_report', 'clock_decimation', 'loop', 'output',
-              'progress_period', 'flow_control_topic', 'max_lead_steps')
+              'progress_period', 'flow_control_topic', 'max_lead_steps', 'codec')
 
 DESCRIPTIONS = {
     'law': 'control law: proposed (eqs. 24/41) or compared (law of [1])',

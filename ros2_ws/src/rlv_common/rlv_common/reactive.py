@@ -11,11 +11,17 @@ ends with exit code 4 and a message naming the topic and step, in real time it l
 holds the last good value. A node whose inputs stop for ``stall_timeout`` seconds of wall
 time after it started ends with exit code 3 naming the topics it still waits for. A node
 ends normally (exit 0) after its last step (``duration / dt``).
+
+Codec (parameter ``codec``): ``struct`` (default) subscribes with ``raw=True`` and decodes
+the CDR bytes with `rlv_common.cdr` (no message objects), and publishes bytes encoded the
+same way; ``rclpy`` uses rclpy's message objects (the reference path, kept to measure the
+difference and to cross-check: both give the same floats bit for bit).
 """
 import math
 
 from geometry_msgs.msg import Vector3Stamped
 
+from rlv_common import cdr
 from rlv_common import conversions as conv
 from rlv_common.core.timebase import dt_to_ns, NS_PER_S
 from rlv_common.lockstep import LOCKSTEP, LockstepFault, MODES, StepSynchronizer, Watchdog
@@ -44,6 +50,8 @@ class ReactiveNode(GraphNode):
         self.stall_timeout = self.declare_number(
             'stall_timeout', 10.0, 'wall time without a complete step before the node ends '
             'with an error naming the missing topics [s]', positive=True)
+        self.codec = self.declare_choice('codec', cdr.CODEC_STRUCT, cdr.CODECS,
+                                         'message (de)serialisation of the node graph')
         self.rejected = 0
         self.started = False
         self._sync = None
@@ -60,39 +68,49 @@ class ReactiveNode(GraphNode):
         trigger_slots = None if trigger is None else [names.index(t) for t in trigger]
         self._sync = StepSynchronizer(names, self._run_step, mode=self.mode,
                                       trigger_slots=trigger_slots)
+        raw = self.codec == cdr.CODEC_STRUCT
         for slot, (topic, msg_type) in enumerate(inputs):
             if msg_type is Vector3Stamped:
-                callback = self._vector_callback(slot, topic)
+                decode = cdr.decode_vector if raw else conv.vector_from_msg
+                callback = self._vector_callback(slot, topic, decode)
             else:
-                callback = self._odometry_callback(slot, topic)
-            self.create_subscription(msg_type, topic, callback, DATA_QOS)
+                decode = cdr.decode_odometry if raw else conv.odometry_from_msg
+                callback = self._odometry_callback(slot, topic, decode)
+            self.create_subscription(msg_type, topic, callback, DATA_QOS, raw=raw)
         self._watchdog = Watchdog(self.stall_timeout)
         self.create_wall_timer(0.25, self._check_progress)
 
     # -- input checks -----------------------------------------------------------------------
-    def _vector_callback(self, slot, topic):
+    def _vector_callback(self, slot, topic, decode):
+        """``decode(msg) -> (stamp_ns, (x, y, z))``: CDR bytes or a message object."""
         put = self._put
         dt_ns = self.dt_ns
         isfinite = math.isfinite
 
         def on_vector(msg):
-            stamp = msg.header.stamp
-            step, remainder = divmod(stamp.sec * NS_PER_S + stamp.nanosec, dt_ns)
-            vector = msg.vector
-            values = (vector.x, vector.y, vector.z)
+            try:
+                stamp_ns, values = decode(msg)
+            except cdr.CdrError as err:
+                self._malformed(topic, err)
+                return
+            step, remainder = divmod(stamp_ns, dt_ns)
             if remainder or not (isfinite(values[0]) and isfinite(values[1])
                                  and isfinite(values[2])):
-                self._reject(topic, stamp, values)
+                self._reject(topic, stamp_ns, values)
                 return
             put(slot, step, values)
         return on_vector
 
-    def _odometry_callback(self, slot, topic):
+    def _odometry_callback(self, slot, topic, decode):
         def on_odometry(msg):
-            decoded = conv.odometry_from_msg(msg)
+            try:
+                decoded = decode(msg)
+            except cdr.CdrError as err:
+                self._malformed(topic, err)
+                return
             step, remainder = divmod(decoded[0], self.dt_ns)
             if remainder or not conv.all_finite(conv.odometry_values(decoded)):
-                self._reject(topic, msg.header.stamp, conv.odometry_values(decoded))
+                self._reject(topic, decoded[0], conv.odometry_values(decoded))
                 return
             self._put(slot, step, decoded)
         return on_odometry
@@ -107,9 +125,13 @@ class ReactiveNode(GraphNode):
         except LockstepFault as err:
             self.fail(str(err), EXIT_STALLED)
 
-    def _reject(self, topic, stamp, values):
+    def _malformed(self, topic, err):
+        self.fail(f'{topic}: a message that is not a {topic} message: {err}', EXIT_NON_FINITE)
+
+    def _reject(self, topic, stamp_ns, values):
         self.rejected += 1
-        message = (f'rejected {topic} stamped {stamp.sec}.{stamp.nanosec:09d} s: '
+        sec, nanosec = divmod(stamp_ns, NS_PER_S)
+        message = (f'rejected {topic} stamped {sec}.{nanosec:09d} s: '
                    f'{tuple(values)} is not finite or not on the {self.dt:g} s step grid; '
                    f'it was not passed to the core')
         if self.mode == LOCKSTEP:
@@ -142,10 +164,20 @@ class ReactiveNode(GraphNode):
 
     # -- output helpers ---------------------------------------------------------------------
     def vector_publisher(self, topic, frame_id=conv.BODY_FRAME):
-        """A publisher and its pre-allocated message; returns ``publish(step, values)``."""
+        """A publisher of ``topic``; returns ``publish(step, values)``.
+
+        Codec ``struct``: the bytes of `rlv_common.cdr.VectorEncoder`; ``rclpy``: one
+        pre-allocated message filled in place.
+        """
         pub = self.create_publisher(Vector3Stamped, topic, DATA_QOS)
-        msg = conv.make_vector_msg(frame_id)
         dt_ns = self.dt_ns
+        if self.codec == cdr.CODEC_STRUCT:
+            encode = cdr.VectorEncoder(frame_id).encode
+
+            def publish(step, values):
+                pub.publish(encode(step * dt_ns, values))
+            return publish
+        msg = conv.make_vector_msg(frame_id)
         fill = conv.fill_vector
 
         def publish(step, values):

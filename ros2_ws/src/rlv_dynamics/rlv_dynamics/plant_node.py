@@ -24,9 +24,10 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 
+from rlv_common import cdr
 from rlv_common import conversions as conv
 from rlv_common import topics
-from rlv_common.core.timebase import dt_to_ns, NS_PER_S
+from rlv_common.core.timebase import dt_to_ns
 from rlv_common.lockstep import check_mode, LOCKSTEP, Watchdog
 from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
 from rlv_common.node_main import ParameterValueError
@@ -38,6 +39,9 @@ PIPELINE_TOPICS = (topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE,
                    topics.OUTER_ESTIMATE, topics.INNER_ESTIMATE, topics.RATE_COMMAND,
                    topics.RATE_COMMAND_RATE, topics.TORQUE_COMMAND)
 MAX_LISTED_STEPS = 200
+# /clock every 10 steps = 10 Hz of simulated time (gazebo_ros_clock's default publish rate is
+# 10 Hz, of wall time there); docs/node-graph.md "Simulated time and /clock".
+CLOCK_DECIMATION = 10
 
 
 def flight_condition(out):
@@ -68,12 +72,15 @@ class PlantNode(GraphNode):
         self.k = 0
         self.started = False
         self._make_publishers()
+        raw = self.codec == cdr.CODEC_STRUCT
+        self._decode = cdr.decode_vector if raw else conv.vector_from_msg
         self.create_subscription(Vector3Stamped, topics.TORQUE_COMMAND, self._on_torque,
-                                 DATA_QOS)
+                                 DATA_QOS, raw=raw)
         self._acked_step = 0
         self._blocked = False
         if self.flow_topic:
-            self.create_subscription(Vector3Stamped, self.flow_topic, self._on_flow, DATA_QOS)
+            self.create_subscription(Vector3Stamped, self.flow_topic, self._on_flow, DATA_QOS,
+                                     raw=raw)
         self._startup_deadline = time.monotonic() + self.startup_timeout
         self._watchdog = Watchdog(self.stall_timeout)
         self._startup_timer = self.create_wall_timer(0.02, self._try_start)
@@ -120,10 +127,13 @@ class PlantNode(GraphNode):
             raise ParameterValueError(f'{self.get_name()}: parameter max_lead_steps must be '
                                       '>= 1')
         self.clock_every = int(self.declare(
-            'clock_decimation', 1, 'publish /clock every N steps (1: every step)'))
+            'clock_decimation', CLOCK_DECIMATION, 'publish /clock every N steps (1: every '
+            'step; the nodes compute on header stamps, /clock only feeds ROS time)'))
         if self.clock_every < 1:
             raise ParameterValueError(
                 f'{self.get_name()}: parameter clock_decimation must be >= 1')
+        self.codec = self.declare_choice('codec', cdr.CODEC_STRUCT, cdr.CODECS,
+                                         'message (de)serialisation of the node graph')
 
     def _make_publishers(self):
         vec = Vector3Stamped
@@ -135,6 +145,17 @@ class PlantNode(GraphNode):
         self._pub_clock = self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS)
         self._msgs = {name: conv.make_vector_msg(conv.BODY_FRAME) for name in self._pubs}
         self._msgs[topics.EULER_ANGLES].header.frame_id = conv.LAUNCH_FRAME
+        # publish(name, stamp_ns, values): bytes of cdr.VectorEncoder or a filled message.
+        if self.codec == cdr.CODEC_STRUCT:
+            encoders = {name: cdr.VectorEncoder(msg.header.frame_id).encode
+                        for name, msg in self._msgs.items()}
+
+            def publish(name, stamp_ns, values):
+                self._pubs[name].publish(encoders[name](stamp_ns, values))
+        else:
+            def publish(name, stamp_ns, values):
+                self._pubs[name].publish(conv.fill_vector(self._msgs[name], stamp_ns, values))
+        self._publish_vector = publish
         self._odom = conv.make_odometry_msg()
         self._clock = conv.make_clock_msg()
 
@@ -176,19 +197,17 @@ class PlantNode(GraphNode):
         """Publish /clock and the state of step k (critical-path topics first)."""
         stamp = self.k * self.dt_ns
         out = self.plant.outputs()
-        msgs, pubs = self._msgs, self._pubs
-        for name, values in ((topics.ATTITUDE, out.attitude),
-                             (topics.EULER_ANGLES, out.euler_angles),
-                             (topics.ANGULAR_VELOCITY, out.angular_velocity)):
-            pubs[name].publish(conv.fill_vector(msgs[name], stamp, values))
+        publish = self._publish_vector
+        publish(topics.ATTITUDE, stamp, out.attitude)
+        publish(topics.EULER_ANGLES, stamp, out.euler_angles)
+        publish(topics.ANGULAR_VELOCITY, stamp, out.angular_velocity)
         if self._rt is not None:
             self._rt.state_published(self.k)
         self._pub_odom.publish(conv.fill_odometry(
             self._odom, stamp, out.position_L, out.orientation_q_LB, out.velocity_B,
             out.angular_velocity))
-        for name, values in ((topics.FLIGHT_CONDITION, flight_condition(out)),
-                             (topics.FLIGHT_PATH, flight_path(out))):
-            pubs[name].publish(conv.fill_vector(msgs[name], stamp, values))
+        publish(topics.FLIGHT_CONDITION, stamp, flight_condition(out))
+        publish(topics.FLIGHT_PATH, stamp, flight_path(out))
         if self.k % self.clock_every == 0:
             self._pub_clock.publish(conv.fill_clock(self._clock, stamp))
 
@@ -200,16 +219,16 @@ class PlantNode(GraphNode):
 
     def _publish_truth(self, stamp, truth):
         df_true, dd_true = truth
-        self._pubs[topics.OUTER_TRUTH].publish(
-            conv.fill_vector(self._msgs[topics.OUTER_TRUTH], stamp, df_true))
-        self._pubs[topics.INNER_TRUTH].publish(
-            conv.fill_vector(self._msgs[topics.INNER_TRUTH], stamp, dd_true))
+        self._publish_vector(topics.OUTER_TRUTH, stamp, df_true)
+        self._publish_vector(topics.INNER_TRUTH, stamp, dd_true)
 
     def _on_torque(self, msg):
-        stamp = msg.header.stamp
-        step_ns = stamp.sec * NS_PER_S + stamp.nanosec
-        vector = msg.vector
-        torque = (vector.x, vector.y, vector.z)
+        try:
+            step_ns, torque = self._decode(msg)
+        except cdr.CdrError as err:
+            self.fail(f'{topics.TORQUE_COMMAND}: not a Vector3Stamped message: {err}',
+                      EXIT_NON_FINITE)
+            return
         step, remainder = divmod(step_ns, self.dt_ns)
         if remainder or not conv.all_finite(torque):
             self._reject(step_ns, torque)
@@ -238,8 +257,12 @@ class PlantNode(GraphNode):
         self._publish_truth(stamp_k, truth)
 
     def _on_flow(self, msg):
-        stamp = msg.header.stamp
-        self._acked_step = (stamp.sec * NS_PER_S + stamp.nanosec) // self.dt_ns
+        try:
+            stamp_ns = self._decode(msg)[0]
+        except cdr.CdrError as err:
+            self.fail(f'{self.flow_topic}: not a Vector3Stamped message: {err}', EXIT_STALLED)
+            return
+        self._acked_step = stamp_ns // self.dt_ns
         self._watchdog.kick()  # the monitor is alive and catching up
         if self._blocked and self.k - self._acked_step <= self.max_lead:
             self._blocked = False

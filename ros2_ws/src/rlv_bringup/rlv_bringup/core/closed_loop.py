@@ -65,6 +65,27 @@ class RunResult:
         return self.status == 'ok'
 
 
+def check_row(row, bound=None):
+    """Raise `DivergenceError` naming the cause if a row (STANDARD_COLUMNS) is out of bounds.
+
+    The per-row check of the reference loop (`ClosedLoop.check`), usable on any time series
+    (the node graph's launcher judges its rows with it): the columns t .. torque must be
+    finite and every attitude tracking error (wrapped to [-pi, pi)) must stay within
+    ``bound`` [rad] (default `DIVERGENCE_BOUND_DEG`).
+    """
+    bound = math.radians(DIVERGENCE_BOUND_DEG) if bound is None else bound
+    if not np.all(np.isfinite(row[:_FINITE_CHECK_END])):
+        bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:_FINITE_CHECK_END])
+               if not math.isfinite(value)]
+        raise DivergenceError(f'non-finite {", ".join(bad)} at t = {row[0]:.2f} s')
+    for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
+        error = _wrap(row[1 + j] - row[7 + j])
+        if abs(error) > bound:
+            raise DivergenceError(
+                f'{name} tracking error {math.degrees(error):.2f} deg exceeds '
+                f'{math.degrees(bound):g} deg at t = {row[0]:.2f} s')
+
+
 def _wrap(angle):
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -215,16 +236,7 @@ class ClosedLoop:
 
     def check(self, row):
         """Raise `DivergenceError` naming the cause if the row of step k is out of bounds."""
-        if not np.all(np.isfinite(row[:_FINITE_CHECK_END])):
-            bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:_FINITE_CHECK_END])
-                   if not math.isfinite(value)]
-            raise DivergenceError(f'non-finite {", ".join(bad)} at t = {row[0]:.2f} s')
-        for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
-            error = _wrap(row[1 + j] - row[7 + j])
-            if abs(error) > self._bound:
-                raise DivergenceError(
-                    f'{name} tracking error {math.degrees(error):.2f} deg exceeds '
-                    f'{DIVERGENCE_BOUND_DEG:g} deg at t = {row[0]:.2f} s')
+        check_row(row, self._bound)
 
     def run(self, steps=None, profile=False, progress=None, record=True):
         """Run ``steps`` steps (default: the spec's duration) and return a `RunResult`.
