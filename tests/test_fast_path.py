@@ -73,12 +73,14 @@ class _Reference:
     def terms(self, e, dt):
         g = self.g
         s = e + self.k * self.integral
-        v, chi_next = _reaching(s, self.chi, g.k1, g.k2, g.k3, g.k4, dt, self.implicit)
+        h = g.implicit_horizon * dt if self.implicit else dt
+        v, chi_h = _reaching(s, self.chi, g.k1, g.k2, g.k3, g.k4, h, self.implicit)
+        chi_next = self.chi + (dt / h) * (chi_h - self.chi)
         if self.k == 0.0:
             sn = np.zeros(3)
         elif self.implicit:
-            e_next = np.array([_bisect_implicit_sn(b, self.k * dt, g.gamma, g.epsilon)
-                               for b in e + dt * v])
+            e_next = np.array([_bisect_implicit_sn(b, self.k * h, g.gamma, g.epsilon)
+                               for b in e + h * v])
             sn = sn_gamma(e_next, g.gamma, g.epsilon)
         else:
             sn = sn_gamma(e, g.gamma, g.epsilon)

@@ -305,17 +305,20 @@ def test_phi_identity_used_by_the_inner_law():
 
 
 @pytest.mark.parametrize('law', LAWS)
-def test_implicit_outer_law_is_the_backward_euler_step_of_23(law):
-    """Implicit discretisation: with exact Df_hat, s+ = s + dt s' must satisfy (23) at k+1.
+@pytest.mark.parametrize('horizon', [1.0, 4.0])
+def test_implicit_outer_law_is_the_backward_euler_step_of_23(law, horizon):
+    """Implicit discretisation: with exact Df_hat, s+ = s + h s' must satisfy (23) at s+.
 
     s' = R omega_c + Df - dOmega_d + k sn(e~), with sn(e~) = (I+ - I)/dt read from the
-    surface; then s+ = s + dt (-k1 s+/||s+||^.5 - k2 s+ + chi+), chi+ = chi + dt (-k3
-    s+/||s+|| - k4 s+), and e~ + dt k sn(e~) = e + dt s'_v (the implicit error of step k+1).
+    surface; with h = horizon dt, s+ = s + h (-k1 s+/||s+||^.5 - k2 s+ + chi_h),
+    chi_h = chi + h (-k3 s+/||s+|| - k4 s+), chi advances by dt/h of that, and
+    e~ + h k sn(e~) = e + h s' (the implicit error at the horizon).
     """
     rng = np.random.default_rng(11)
-    gains = outer_gains(law)
+    gains = outer_gains(law, implicit_horizon=horizon)
     ctrl = OuterLoopController(gains)
     dt = 0.01
+    h = horizon * dt
     for _ in range(6):
         e, rate_d, d_f = rng.normal(size=3) * 0.05, rng.normal(size=3), rng.normal(size=3)
         r_matrix = _random_r(rng)
@@ -324,14 +327,14 @@ def test_implicit_outer_law_is_the_backward_euler_step_of_23(law):
         sn_next = (ctrl.surface.integral - integral) / dt
         k = gains.k if law == 'proposed' else 0.0
         s_dot = r_matrix @ omega_c + d_f - rate_d + k * sn_next
-        s_next, chi_next = s + dt * s_dot, ctrl.chi
+        s_next, chi_h = s + h * s_dot, chi + (h / dt) * (ctrl.chi - chi)
         norm = np.linalg.norm(s_next)
         np.testing.assert_allclose(s_dot, -gains.k1 * s_next / norm ** 0.5 - gains.k2 * s_next
-                                   + chi_next, atol=1e-10)
-        np.testing.assert_allclose(chi_next, chi + dt * (-gains.k3 * s_next / norm
-                                                         - gains.k4 * s_next), atol=EXACT)
+                                   + chi_h, atol=1e-10)
+        np.testing.assert_allclose(chi_h, chi + h * (-gains.k3 * s_next / norm
+                                                     - gains.k4 * s_next), atol=1e-10)
         if law == 'proposed':
-            e_next = e + dt * (s_dot - k * sn_next)
+            e_next = e + h * (s_dot - k * sn_next)
             np.testing.assert_allclose(sn_gamma(e_next, gains.gamma, gains.epsilon), sn_next,
                                        atol=1e-10)
 
@@ -349,7 +352,8 @@ def test_implicit_reaching_has_no_numerical_chattering(law):
     residual, jumps = {}, {}
     for discretization in ('implicit',):
         for dt in (1e-3, 2e-3):
-            ctrl = OuterLoopController(outer_gains(law, discretization=discretization))
+            ctrl = OuterLoopController(outer_gains(law, discretization=discretization,
+                                                   implicit_horizon=1.0))
             e = np.array([0.5, -0.3, 0.2])
             previous, worst, worst_jump = None, 0.0, 0.0
             for index in range(round(10.0 / dt)):

@@ -11,8 +11,8 @@
 rlv_plant:
   ros__parameters:
     vehicle_file: ''              # '' = packaged HORUS-2B (rlv_dynamics/data/horus2b.yaml)
-    torque_limit: [5.0e+6, 5.0e+6, 5.0e+6]   # N m per axis; SAME as inner_controller
-                                  # (docs/scenarios.md: why not the paper's 4e5)
+    torque_limit: [4.0e+5, 4.0e+5, 4.0e+5]   # N m per axis; SAME as inner_controller
+                                  # (docs/scenarios.md: the limit sweep)
     initial:
       attitude_deg: [51.2452, -2.0498, 180.0]    # alpha, beta, Euler roll (paper, Sec. V)
       angular_velocity_deg_s: [0.0, 0.0, 0.0]    # paper, Sec. V
@@ -86,6 +86,12 @@ outer_controller:
     k4: 0.5                       # k_Omega4
     gamma: 1.5                    # gamma_Omega  (Table 3 as printed; theory needs < 1)
     epsilon: 1.0e-3               # rad, boundary layer of sat (not given by the paper)
+    discretization: implicit      # implicit (backward Euler, docs/controllers.md) | explicit
+                                  # (forward Euler, the paper-literal reading: chatters)
+    implicit_horizon: 4.0         # steps; h = 4 dt: critically damped vs the inner-loop delay
+    rate_limit: [0.35, 0.35, 0.35]               # rad/s per body axis (20 deg/s)
+    acceleration_limit: [3.55612, 0.2, 0.202965]   # rad/s^2 = 0.5 torque_limit / J0
+    anti_windup: true             # hold chi and the surface integral while omega_c is limited
 
 inner_controller:
   ros__parameters:
@@ -98,6 +104,8 @@ inner_controller:
     gamma: 1.5                    # gamma_omega  (Table 3 as printed; theory needs < 1)
     epsilon: 1.0e-3               # rad/s, boundary layer of sat (not given by the paper)
     inertia: [56241.0, 1.0e+6, 985392.0]         # kg m^2, J0 (paper)
-    torque_limit: [5.0e+6, 5.0e+6, 5.0e+6]       # N m per axis; SAME as rlv_plant
+    torque_limit: [4.0e+5, 4.0e+5, 4.0e+5]       # N m per axis; SAME as rlv_plant
     use_rate_command_derivative: true            # d omega_c/dt feed-forward of eq. (41)
     anti_windup: true             # conditional integration while saturated
+    discretization: implicit      # implicit (backward Euler) | explicit (paper-literal)
+    implicit_horizon: 1.0         # steps; the torque acts on the plant without delay

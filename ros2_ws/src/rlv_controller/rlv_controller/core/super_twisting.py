@@ -22,11 +22,12 @@ Inner loop: with ``e_w = omega - omega_c``, (39), (40) and (23) give (errata, eq
 Both laws impose the reaching law (23), ``s' = v = -k1 s/||s||^0.5 - k2 s + chi``, on their
 surface. Discretisation at the flight-software step dt (docs/controllers.md):
 
-* ``discretization='implicit'`` (default): v and chi are the backward-Euler (implicit) step of
-  (23), ``s+ = s + dt v(s+, chi+)``, ``chi+ = chi + dt chi'(s+)``, solved in closed form
-  (:func:`implicit_reaching_step`), and the ``sn^gamma`` term uses the implicit error of step
-  k+1 (:func:`rlv_controller.core.sliding.implicit_sn`). In continuous time (dt -> 0) it is
-  the same law; it has no numerical chattering.
+* ``discretization='implicit'`` (default): v and chi' are the backward-Euler (implicit) step
+  of (23) over the horizon ``h = implicit_horizon * dt``, ``s+ = s + h v(s+, chi+)``,
+  ``chi+ = chi + h chi'(s+)``, solved in closed form (:func:`implicit_reaching_step`); chi
+  advances by ``dt chi'(s+)``, and the ``sn^gamma`` term uses the implicit error
+  ``e~ + h k sn(e~) = e + h v`` (:func:`rlv_controller.core.sliding.implicit_sn`). As
+  dt -> 0 it is the same law; it has no numerical chattering. h = 4 dt (outer), dt (inner).
 * ``discretization='explicit'``: every term at step k (forward Euler), the literal reading of
   the paper. Its period-2 orbit of ``|s| = (k1 dt / (2 - k2 dt))^2`` makes omega_c alternate
   by ~k1^2 dt per step, and the fed-forward backward difference by ~k1^2 rad/s^2.
@@ -69,6 +70,12 @@ _GAIN_KEYS = ('k', 'k1', 'k2', 'k3', 'k4', 'gamma', 'epsilon')
 _SINGULAR_DET = 1e-9
 _INF3 = (math.inf, math.inf, math.inf)
 _ZERO3 = (0.0, 0.0, 0.0)
+# Implicit horizon h = n dt of the reaching-law step (docs/controllers.md): the outer loop
+# sees the inner loop as a one-step delay, and its implicit law behaves near s = 0 like the
+# deadbeat gain 1/h; z^2 - z + dt/h = 0 is critically damped for h = 4 dt (h = dt: period-6
+# oscillation on |z| = 1). The inner loop acts on the plant without delay: h = dt.
+OUTER_IMPLICIT_HORIZON = 4.0
+INNER_IMPLICIT_HORIZON = 1.0
 
 
 class ControllerInputError(ValueError):
@@ -264,6 +271,12 @@ def _vector_param(params, key, where, allow_inf=False):
     return tuple(float(v) for v in values)
 
 
+def _horizon_param(params, where, default):
+    if 'implicit_horizon' not in params:
+        return default
+    return require_number(params, 'implicit_horizon', minimum=1.0, where=where)
+
+
 def _optional_limit(params, key, where):
     if key not in params:
         return _INF3
@@ -280,6 +293,11 @@ def _bool_param(params, key, where, default):
 def _check_gains(gains):
     check_law(gains.law)
     check_discretization(gains.discretization)
+    horizon = gains.implicit_horizon
+    if isinstance(horizon, bool) or not isinstance(horizon, (int, float)) or not (
+            1.0 <= horizon < math.inf):
+        raise ControllerInputError(
+            f'implicit_horizon must be a number of steps >= 1, got {horizon!r}')
     for key in _GAIN_KEYS:
         require_number({key: getattr(gains, key)}, key, strictly_positive=True,
                        where=type(gains).__name__)
@@ -290,7 +308,8 @@ class OuterControllerGains:
     """Gains of eqs. (21)/(24): k_Omega, k_Omega1..4, gamma_Omega, boundary layer epsilon [rad].
 
     ``law`` is 'proposed' (eq. 24) or 'compared' (compared.py); ``discretization``
-    'implicit' (default) or 'explicit'. ``rate_limit`` [rad/s] and ``acceleration_limit``
+    'implicit' (default) or 'explicit', ``implicit_horizon`` its step in units of dt.
+    ``rate_limit`` [rad/s] and ``acceleration_limit``
     [rad/s^2] (per body axis, ``inf`` = none, the defaults) bound omega_c and its
     step-to-step change; ``anti_windup`` conditionally integrates chi and the surface
     integral while a limit is active.
@@ -308,6 +327,7 @@ class OuterControllerGains:
     rate_limit: tuple = _INF3
     acceleration_limit: tuple = _INF3
     anti_windup: bool = True
+    implicit_horizon: float = OUTER_IMPLICIT_HORIZON
 
     def __post_init__(self):
         _check_gains(self)
@@ -322,13 +342,14 @@ class OuterControllerGains:
 
         Keys: law, k, k1..k4, gamma, epsilon; optional discretization (default implicit),
         rate_limit [3] and acceleration_limit [3] (default ``.inf``), anti_windup (default
-        true).
+        true), implicit_horizon (steps, default 4).
         """
         return cls(law=_law_from_params(params, where),
                    discretization=_discretization_from_params(params, where),
                    rate_limit=_optional_limit(params, 'rate_limit', where),
                    acceleration_limit=_optional_limit(params, 'acceleration_limit', where),
                    anti_windup=_bool_param(params, 'anti_windup', where, True),
+                   implicit_horizon=_horizon_param(params, where, OUTER_IMPLICIT_HORIZON),
                    **_gain_values(params, where))
 
 
@@ -349,6 +370,7 @@ class InnerControllerGains:
     use_rate_command_derivative: bool = True
     anti_windup: bool = True
     discretization: str = 'implicit'
+    implicit_horizon: float = INNER_IMPLICIT_HORIZON
 
     def __post_init__(self):
         _check_gains(self)
@@ -364,7 +386,7 @@ class InnerControllerGains:
 
         Keys: law, k, k1..k4, gamma, epsilon, inertia [3], torque_limit [3] (``.inf``
         allowed), use_rate_command_derivative (default true), anti_windup (default true),
-        discretization (default implicit).
+        discretization (default implicit), implicit_horizon (steps, default 1).
         """
         return cls(
             law=_law_from_params(params, where),
@@ -374,6 +396,7 @@ class InnerControllerGains:
                 params, 'use_rate_command_derivative', where, True),
             anti_windup=_bool_param(params, 'anti_windup', where, True),
             discretization=_discretization_from_params(params, where),
+            implicit_horizon=_horizon_param(params, where, INNER_IMPLICIT_HORIZON),
             **_gain_values(params, where))
 
 
@@ -396,6 +419,7 @@ class _SuperTwistingLoop:
         self._reaching = (implicit_reaching_step if gains.discretization == 'implicit'
                           else explicit_reaching_step)
         self._implicit = gains.discretization == 'implicit'
+        self._horizon = gains.implicit_horizon
 
     @property
     def chi(self):
@@ -418,14 +442,25 @@ class _SuperTwistingLoop:
         integral = self.surface._values
         s = (e0 + k * integral[0], e1 + k * integral[1], e2 + k * integral[2])
         k1, k2, k3, k4 = self._gains4
-        v, chi_next = self._reaching(s, self._chi, k1, k2, k3, k4, dt)
+        if self._implicit:
+            # Backward Euler over the horizon h = n dt; chi advances by dt at the rate of h.
+            h = self._horizon * dt
+            v, chi_h = implicit_reaching_step(s, self._chi, k1, k2, k3, k4, h)
+            chi = self._chi
+            ratio = dt / h
+            chi_next = (chi[0] + ratio * (chi_h[0] - chi[0]),
+                        chi[1] + ratio * (chi_h[1] - chi[1]),
+                        chi[2] + ratio * (chi_h[2] - chi[2]))
+        else:
+            h = dt
+            v, chi_next = explicit_reaching_step(s, self._chi, k1, k2, k3, k4, dt)
         if k == 0.0:
             sn = _ZERO3
         elif self._implicit:
-            gamma, eps, c = self._gamma, self._epsilon, k * dt
-            sn = (sn_scalar(implicit_sn(e0 + dt * v[0], c, gamma, eps), gamma, eps),
-                  sn_scalar(implicit_sn(e1 + dt * v[1], c, gamma, eps), gamma, eps),
-                  sn_scalar(implicit_sn(e2 + dt * v[2], c, gamma, eps), gamma, eps))
+            gamma, eps, c = self._gamma, self._epsilon, k * h
+            sn = (sn_scalar(implicit_sn(e0 + h * v[0], c, gamma, eps), gamma, eps),
+                  sn_scalar(implicit_sn(e1 + h * v[1], c, gamma, eps), gamma, eps),
+                  sn_scalar(implicit_sn(e2 + h * v[2], c, gamma, eps), gamma, eps))
         else:
             gamma, eps = self._gamma, self._epsilon
             sn = (sn_scalar(e0, gamma, eps), sn_scalar(e1, gamma, eps),
