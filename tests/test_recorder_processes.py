@@ -106,11 +106,23 @@ def test_sixty_second_flight_at_graph_rate_loses_nothing(tmp_path, ros_domain_id
 def test_sigterm_finalises_and_stop_after_clock(tmp_path, ros_domain_id):
     """SIGTERM gives a complete bag; --stop-after-clock stops by itself on simulated time."""
     with ProcessGroup() as group:
-        by_term = start_recorder(group, tmp_path / 'term', name='rec_term')
+        matched_file = tmp_path / 'matched.json'
+        by_term = start_recorder(group, tmp_path / 'term', '--matched-file', matched_file,
+                                 name='rec_term')
         by_clock = start_recorder(group, tmp_path / 'clock', '--stop-after-clock', 1.5,
                                   name='rec_clock')
         publisher, counts_file = run_publisher(group, tmp_path, 400, 200, subscribers=2,
                                                extra=LOSSLESS_QOS)
+        # --matched-file: the recorder reports each topic's matched publishers (DDS).
+        expected = len(synthetic_publisher.vector_topics()) + 2
+        deadline = time.monotonic() + 20
+        matched = {}
+        while time.monotonic() < deadline and not (
+                len(matched) == expected and set(matched.values()) == {1}):
+            time.sleep(0.1)
+            if matched_file.exists():
+                matched = json.loads(matched_file.read_text())
+        assert len(matched) == expected and set(matched.values()) == {1}, matched
         assert group.wait(publisher, 60) == 0, group.logs()
         assert group.wait(by_clock, 20) == 0, group.logs()
         time.sleep(0.3)

@@ -38,7 +38,7 @@ import numpy as np
 import yaml
 
 from .bag_timeseries import bag_to_timeseries, read_vectors
-from .core.bag_reader import BagReader
+from .core.bag_reader import BagError, BagReader
 
 SCENARIOS = ('proposed', 'steso', 'compared')
 NAMESPACES = {'seso': '/seso', 'steso': '/steso'}
@@ -143,6 +143,7 @@ def replay_observers(out, source_bag, run_params, timeout):
     bag = os.path.join(out, 'bags', 'replay_observers')
     estimate_topics = [ns + topic for ns in NAMESPACES.values() for topic in ESTIMATES.values()]
     ready = os.path.join(work, 'recorder.ready')
+    matched_file = os.path.join(work, 'recorder.matched.json')
     procs = []
 
     def start(name, argv):
@@ -155,7 +156,8 @@ def replay_observers(out, source_bag, run_params, timeout):
     try:
         recorder = start('recorder', [
             sys.executable, '-m', 'rlv_recorder.recorder_node', bag, '--ready-file', ready,
-            '--topics', *estimate_topics, '--no-contract-topics'])
+            '--topics', *estimate_topics, '--no-contract-topics',
+            '--matched-file', matched_file])
         deadline = time.monotonic() + 30
         while not os.path.exists(ready):
             if recorder.poll() is not None or time.monotonic() > deadline:
@@ -163,10 +165,16 @@ def replay_observers(out, source_bag, run_params, timeout):
             time.sleep(0.05)
         observers = [start(f'{kind}_{loop}', observer_argv(kind, loop, params_file))
                      for kind in NAMESPACES for loop in ('outer', 'inner')]
-        time.sleep(2.0)  # discovery: the recorder subscribes to the estimate topics
-        dead = [name for name, proc in procs if proc.poll() is not None]
-        if dead:
-            raise CompareError(f'{", ".join(dead)} exited at start (logs in {work})')
+        # The recorder must have matched the four estimate publishers before step 0.
+        deadline = time.monotonic() + 30
+        while not _all_matched(matched_file, estimate_topics):
+            dead = [name for name, proc in procs if proc.poll() is not None]
+            if dead:
+                raise CompareError(f'{", ".join(dead)} exited at start (logs in {work})')
+            if time.monotonic() > deadline:
+                raise CompareError(f'the estimate recorder did not match the observers '
+                                   f'(logs in {work})')
+            time.sleep(0.1)
         replay = start('replay', [
             sys.executable, '-m', 'rlv_recorder.replay_node', source_bag,
             '--topics', *INPUT_TOPICS, '--namespace', *NAMESPACES.values(), '--clock',
@@ -186,6 +194,15 @@ def replay_observers(out, source_bag, run_params, timeout):
         for _, proc in procs:
             _stop(proc)
     return bag
+
+
+def _all_matched(path, topics):
+    try:
+        with open(path, encoding='utf-8') as handle:
+            matched = json.load(handle)
+    except (OSError, ValueError):
+        return False
+    return all(matched.get(topic, 0) >= 1 for topic in topics)
 
 
 def align(truth, estimate):
@@ -271,9 +288,11 @@ def table4(out, scenarios):
     results = {}
     for name in scenarios:
         bag = os.path.join(out, 'bags', name)
-        if not os.path.isdir(bag):
+        try:
+            series = bag_to_timeseries(bag)
+        except BagError as exc:
+            print(f'compare_observers: no Table 4 row for {name}: {exc}', file=sys.stderr)
             continue
-        series = bag_to_timeseries(bag)
         if len(series) == 0:
             continue
         scenario = {'name': name, 'dt': step_of(series['t']), 'source': bag}
@@ -375,7 +394,7 @@ def make_figures(out, t4_scenarios, series):
     if os.path.isfile(fig3):
         figures.append(('Fig. 3: SISO observer test', fig3))
     runs = {}
-    for name in t4_scenarios:
+    for name in t4_scenarios:  # the scenarios whose bags gave a Table 4 row
         runs[name] = bag_to_timeseries(os.path.join(out, 'bags', name))
     if 'proposed' in runs:
         paths = plots.plot_run(runs['proposed'], os.path.join(fig_dir, 'proposed'),
@@ -434,7 +453,7 @@ def main(argv=None):
         scores, series = score(source, estimates)
         with open(os.path.join(out, 'open_loop_scores.json'), 'w', encoding='utf-8') as f:
             json.dump(scores, f, indent=2)
-    except (CompareError, OSError, subprocess.SubprocessError) as exc:
+    except (CompareError, BagError, OSError, subprocess.SubprocessError) as exc:
         problems.append(f'open-loop replay: {exc}')
     t2 = run_table2(out)
     if t2 is None:

@@ -20,7 +20,10 @@ publisher's source timestamp (wall clock) in both modes.
 
 Stops on SIGINT/SIGTERM (after taking what DDS has already delivered), at
 ``--stop-after-clock S`` (the first /clock >= S s, plus a short drain), or after
-``--stop-when-idle S`` seconds without messages once recording has started. On exit it
+``--stop-when-idle S`` seconds without messages once recording has started.
+``--matched-file F`` keeps ``{topic: matched publishers}`` in F (DDS matching of the
+recorder's subscriptions), so that a launcher can hold the publishers back until the
+recorder has matched them (docs/recording.md, "No lost data"). On exit it
 prints the per-topic counts and writes ``BAG_DIR/recorder_stats.json``.
 Exit status: 0 ok, 2 bad arguments or unusable output path, 3 write error during the run.
 """
@@ -158,8 +161,10 @@ class Recorder(Node):
     """Generic recorder node (see module docstring)."""
 
     def __init__(self, writer_thread, topics=None, prefixes=DEFAULT_PREFIXES,
-                 discovery_period=0.2, known_types=None):
+                 discovery_period=0.2, known_types=None, matched_file=None):
         super().__init__(NODE_NAME)
+        self.matched_file = matched_file
+        self._matched = None
         self.writer_thread = writer_thread
         self.explicit = list(topics) if topics else None
         self.prefixes = tuple(prefixes)
@@ -177,6 +182,19 @@ class Recorder(Node):
                 self._subscribe(topic, type_name, qos)
         self.discover()
         self.create_timer(discovery_period, self.discover)
+
+    def matched_publishers(self):
+        """``{topic: publishers matched with our subscription}`` (DDS matching, not graph)."""
+        return {topic: sub.get_publisher_count() for topic, sub in sorted(self._subs.items())}
+
+    def _report_matched(self):
+        matched = self.matched_publishers()
+        if self.matched_file and matched != self._matched:
+            self._matched = matched
+            temporary = self.matched_file + '.tmp'
+            with open(temporary, 'w', encoding='utf-8') as handle:
+                json.dump(matched, handle, indent=1, sort_keys=True)
+            os.replace(temporary, self.matched_file)
 
     def _wanted(self, topic):
         if self.explicit is not None:
@@ -202,6 +220,7 @@ class Recorder(Node):
                     f'{topic}: re-subscribing with a QoS compatible with its publishers')
                 self.destroy_subscription(self._subs.pop(topic))
                 self._subscribe(topic, self._types[topic], request_qos(offers))
+        self._report_matched()
 
     def _subscribe(self, topic, type_name, qos):
         try:
@@ -298,6 +317,10 @@ def build_parser():
     parser.add_argument('--max-duration', type=float, metavar='S',
                         help='stop after S seconds of wall time whatever happens')
     parser.add_argument('--ready-file', help='create this file once subscribed')
+    parser.add_argument('--matched-file', metavar='F',
+                        help='keep {topic: matched publishers} in this JSON file (updated '
+                        'on every discovery tick), for a launcher that must not start the '
+                        'publishers before the recorder has matched them')
     parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd')
     parser.add_argument('--chunk-kb', type=int, default=bag_writer.DEFAULT_CHUNK_BYTES // 1024)
     parser.add_argument('--chunk-span', type=float, default=1.0, metavar='S',
@@ -398,7 +421,8 @@ def main(argv=None):
     try:
         node = Recorder(writer_thread, topics=args.topics,
                         discovery_period=args.discovery_period,
-                        known_types={} if args.no_contract_topics else contract_types())
+                        known_types={} if args.no_contract_topics else contract_types(),
+                        matched_file=args.matched_file)
         executor.add_node(node)
         executor.spin_once(timeout_sec=0.01)
         if args.ready_file:
