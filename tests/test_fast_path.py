@@ -78,7 +78,7 @@ class _Reference:
         chi_next = self.chi + (dt / h) * (chi_h - self.chi)
         if self.k == 0.0:
             sn = np.zeros(3)
-        elif self.implicit:
+        elif self.implicit and g.gamma < 1.0:
             e_next = np.array([_bisect_implicit_sn(b, self.k * h, g.gamma, g.epsilon)
                                for b in e + h * v])
             sn = sn_gamma(e_next, g.gamma, g.epsilon)

@@ -25,8 +25,9 @@ surface. Discretisation at the flight-software step dt (docs/controllers.md):
 * ``discretization='implicit'`` (default): v and chi' are the backward-Euler (implicit) step
   of (23) over the horizon ``h = implicit_horizon * dt``, ``s+ = s + h v(s+, chi+)``,
   ``chi+ = chi + h chi'(s+)``, solved in closed form (:func:`implicit_reaching_step`); chi
-  advances by ``dt chi'(s+)``, and the ``sn^gamma`` term uses the implicit error
-  ``e~ + h k sn(e~) = e + h v`` (:func:`rlv_controller.core.sliding.implicit_sn`). As
+  advances by ``dt chi'(s+)``; for gamma < 1 (sn^gamma not Lipschitz at 0) the
+  ``sn^gamma`` term uses the implicit error ``e~ + h k sn(e~) = e + h v``
+  (:func:`rlv_controller.core.sliding.implicit_sn`), for gamma >= 1 the error of step k. As
   dt -> 0 it is the same law; it has no numerical chattering. h = 4 dt (outer), dt (inner).
 * ``discretization='explicit'``: every term at step k (forward Euler), the literal reading of
   the paper. Its period-2 orbit of ``|s| = (k1 dt / (2 - k2 dt))^2`` makes omega_c alternate
@@ -118,7 +119,10 @@ def as_vector3(value, name):
 def floats3(value, name):
     """Three finite Python floats from a length-3 sequence (cheap check of the hot path)."""
     try:
-        x, y, z = value
+        if type(value) is np.ndarray and value.shape == (3,):
+            x, y, z = value.tolist()      # 2x faster than unpacking numpy scalars
+        else:
+            x, y, z = value
         x, y, z = float(x), float(y), float(z)
     except (TypeError, ValueError):
         raise ControllerInputError(
@@ -419,6 +423,10 @@ class _SuperTwistingLoop:
         self._reaching = (implicit_reaching_step if gains.discretization == 'implicit'
                           else explicit_reaching_step)
         self._implicit = gains.discretization == 'implicit'
+        # sn^gamma is Lipschitz for gamma >= 1 (slope <= (gamma + 1) max(|e|, eps)^gamma /
+        # eps): forward Euler of it is stable and chatter-free, so only gamma < 1 (unbounded
+        # slope at 0) needs the implicit solve of sliding.implicit_sn.
+        self._implicit_sn = self._implicit and gains.gamma < 1.0
         self._horizon = gains.implicit_horizon
 
     @property
@@ -456,7 +464,7 @@ class _SuperTwistingLoop:
             v, chi_next = explicit_reaching_step(s, self._chi, k1, k2, k3, k4, dt)
         if k == 0.0:
             sn = _ZERO3
-        elif self._implicit:
+        elif self._implicit_sn:
             gamma, eps, c = self._gamma, self._epsilon, k * h
             sn = (sn_scalar(implicit_sn(e0 + h * v[0], c, gamma, eps), gamma, eps),
                   sn_scalar(implicit_sn(e1 + h * v[1], c, gamma, eps), gamma, eps),
