@@ -11,6 +11,12 @@ bit for bit equal.
 
 Swapping the SESO nodes for the STESO nodes must change the estimate topics and still match
 the reference ``steso`` run. Every process started is gone when a test ends.
+
+Determinism (docs/node-graph.md, "Determinism"): repeated runs, both codecs and 30-60 s
+flights were bit for bit equal to the reference. The packages are installed non-editable
+and other work may reinstall them (scripts/setup.sh) between the graph run and the
+reference run of a test; a failure then names the reinstalled packages (their install
+stamps changed during the test), which explains a mismatch without any nondeterminism.
 """
 import json
 import os
@@ -25,6 +31,7 @@ from ros_helpers import assert_no_processes_with
 pytestmark = pytest.mark.integration
 
 ATOL = 1e-9
+_STAMPS = {}
 DURATION_S = 3.0
 RUN_TIMEOUT_S = 120.0
 
@@ -55,21 +62,45 @@ def reference(scenario, duration=DURATION_S, **overrides):
     return result.timeseries
 
 
+def install_stamps():
+    """``{package: hash}`` of the last install of each workspace package (scripts/setup.sh)."""
+    stamp_dir = os.path.join(sys.prefix, '.rlv-stamps')
+    if not os.path.isdir(stamp_dir):
+        return {}
+    stamps = {}
+    for name in os.listdir(stamp_dir):
+        with open(os.path.join(stamp_dir, name), encoding='utf-8') as stream:
+            stamps[name] = stream.read().strip()
+    return stamps
+
+
+@pytest.fixture(autouse=True)
+def _install_stamps_at_start():
+    _STAMPS['start'] = install_stamps()
+
+
 def assert_same_series(graph, ref):
+    changed = sorted(name for name, value in install_stamps().items()
+                     if _STAMPS.get('start', {}).get(name) != value)
+    note = f'; reinstalled during this test: {changed}' if changed else ''
     assert graph.columns == ref.columns
-    assert len(graph) == len(ref), (len(graph), len(ref))
+    assert len(graph) == len(ref), (len(graph), len(ref), note)
     for name in ref.columns:
         np.testing.assert_allclose(graph[name], ref[name], rtol=0.0, atol=ATOL,
-                                   err_msg=f'column {name}')
+                                   err_msg=f'column {name}{note}')
 
 
 
-def test_proposed_lockstep_equals_reference(tmp_path, ros_domain_id):
-    code, stderr, series, summary, _ = run_graph(tmp_path, '--no-record')
+@pytest.mark.parametrize('codec', ['struct', 'rclpy'])
+def test_proposed_lockstep_equals_reference(tmp_path, ros_domain_id, codec):
+    """Both codecs (raw CDR with struct, rclpy message objects) give the reference."""
+    code, stderr, series, summary, _ = run_graph(tmp_path, '--no-record', '--codec', codec)
     assert code == 0, stderr
     assert_same_series(series, reference('proposed'))
     assert summary['status'] == 'ok'
     assert summary['node_graph']['steps'] == round(DURATION_S / 0.01)
+    assert summary['node_graph']['codec'] == codec
+    assert summary['node_graph']['clock_decimation'] == 10  # not recorded: 10 Hz sim
 
 
 def test_steso_nodes_change_the_estimates_and_match_reference(tmp_path, ros_domain_id):
@@ -83,16 +114,21 @@ def test_steso_nodes_change_the_estimates_and_match_reference(tmp_path, ros_doma
 
 
 def test_compared_law_with_recording(tmp_path, ros_domain_id):
+    """Recorded, with /clock every 7 steps: the bag's /clock is exactly that grid."""
     from rlv_bringup.launcher import recorder_available
     bag = tmp_path / 'bag'
     extra = ['--record', str(bag)] if recorder_available() else ['--no-record']
     code, stderr, series, summary, _ = run_graph(tmp_path, '--scenario', 'compared', *extra,
-                                                 duration=2.0)
+                                                 '--clock-decimation', '7', duration=2.0)
     assert code == 0, stderr
     assert_same_series(series, reference('compared', duration=2.0))
     if recorder_available():
+        from rlv_recorder.core import bag_reader, stamps
         assert (bag / 'metadata.yaml').exists(), stderr
         assert summary['node_graph']['recorded_to'] == str(bag)
+        clock = [stamps.leading_stamp_ns(message.data)
+                 for message in bag_reader.BagReader(bag).messages(['/clock'])]
+        assert clock == [k * 10_000_000 for k in range(0, 200, 7)]
 
 
 def test_composed_mode_equals_reference(tmp_path, ros_domain_id):
