@@ -34,7 +34,7 @@ def test_compare_observers_pipeline(tmp_path, ros_domain_id):
     table4 = json.loads((out / 'table4.json').read_text())
     for scenario in ('proposed', 'compared'):
         monitor = json.loads((out / 'runs' / scenario / 'summary.json').read_text())
-        for axis, value in monitor['max_abs_attitude_error_deg'].items():
+        for axis, value in monitor['max_abs_attitude_error_deg'].items():  # noqa: B007
             assert table4[scenario][axis] == pytest.approx(value, rel=1e-12, abs=1e-12)
     report = (out / 'report.md').read_text()
     for heading in ('## Table 2', '## Table 4', '## Open loop', '## Figures'):

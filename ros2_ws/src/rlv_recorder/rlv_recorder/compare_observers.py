@@ -352,6 +352,13 @@ def write_report(out, args, codes, t2, t4, scores, figures, problems):
         lines.append(f'| {name} | {_fmt(err["alpha"])} | {_fmt(err["beta"])} | '
                      f'{_fmt(err["gamma"])} | {_fmt(paper[0])} | {_fmt(paper[1])} | '
                      f'{_fmt(paper[2])} |')
+    lines += ['', f'Same, after the outer loop converged (`convergence.outer.converged_s` of '
+              'the summary; the paper does not say which window its Table 4 uses):', '',
+              '| scenario | converged at [s] | alpha | beta | gamma |', '|---|---|---|---|---|']
+    for name, summary in t4.items():
+        late = summary['max_abs_attitude_error_after_convergence_deg']
+        lines.append(f'| {name} | {_fmt(summary["convergence_time_s"]["outer"])} | '
+                     f'{_fmt(late["alpha"])} | {_fmt(late["beta"])} | {_fmt(late["gamma"])} |')
     lines += ['', 'Whole run, errors wrapped to [-180, 180) deg (`rlv_bringup.core.summary`). '
               'The paper\'s "compared controller" is its ref. [1] + STESO; ours is the '
               '`compared` scenario (docs/scenarios.md).', '']
@@ -460,8 +467,9 @@ def main(argv=None):
         problems.append('SISO benchmark failed (runs/benchmark.log)')
     t4 = table4(out, args.scenarios)
     with open(os.path.join(out, 'table4.json'), 'w', encoding='utf-8') as handle:
-        json.dump({n: s['max_abs_attitude_error_deg'] for n, s in t4.items()}, handle,
-                  indent=2)
+        json.dump({n: dict(s['max_abs_attitude_error_deg'], after_convergence=s[
+            'max_abs_attitude_error_after_convergence_deg'], converged_s=s[
+            'convergence_time_s']['outer']) for n, s in t4.items()}, handle, indent=2)
     figures = make_figures(out, list(t4), series)
     report = write_report(out, args, codes, t2, t4, scores, figures, problems)
     print(f'compare_observers: wrote {report}')
