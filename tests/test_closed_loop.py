@@ -206,3 +206,48 @@ def test_check_flags_non_finite_values():
     row[tsc.STANDARD_COLUMNS.index('M_y')] = math.nan
     with pytest.raises(closed_loop.DivergenceError, match='non-finite M_y'):
         loop.check(row)
+
+
+def test_replay_of_the_flights_observer_reproduces_its_estimates(flight):
+    """The open-loop replay (same-flight observer comparison) with the flight's own SESO
+    gives back the Df_hat / Dd_hat columns exactly; the STESO replay differs from them."""
+    spec, result, _ = flight
+    series = result.timeseries
+    df_hat, dd_hat = closed_loop.replay_observers(series, spec, 'seso')
+    assert np.array_equal(df_hat, series.columns_array(tsc.OUTER_ESTIMATE_COLUMNS))
+    assert np.array_equal(dd_hat, series.columns_array(tsc.INNER_ESTIMATE_COLUMNS))
+    df_st, dd_st = closed_loop.replay_observers(series, spec, 'steso')
+    assert np.all(np.isfinite(df_st)) and np.all(np.isfinite(dd_st))
+    assert np.abs(df_st - df_hat).max() > 1e-6
+    with pytest.raises(ValueError, match='unknown observer'):
+        closed_loop.replay_observers(series, spec, 'kalman')
+
+
+def test_with_torque_limit_rescales_the_outer_acceleration_limit():
+    spec = scenarios.resolve(duration_s=1.0)
+    base = spec.params['outer_controller']['acceleration_limit']
+    limited = scenarios.with_torque_limit(spec, 1.0e6)
+    for node in ('rlv_plant', 'inner_controller'):
+        assert limited.params[node]['torque_limit'] == [1.0e6] * 3
+    old = spec.params['inner_controller']['torque_limit']
+    new = limited.params['outer_controller']['acceleration_limit']
+    inertia = spec.params['inner_controller']['inertia']
+    for a_old, a_new, m_old, j in zip(base, new, old, inertia):
+        assert a_new == pytest.approx(a_old * 1.0e6 / m_old, rel=1e-12)
+        # The shipped fraction of the authority is kept.
+        assert a_new * j / 1.0e6 == pytest.approx(a_old * j / m_old, rel=1e-12)
+    assert spec.params['outer_controller']['acceleration_limit'] == base  # copy, not in place
+    assert limited.gains == spec.gains + '-limit'
+    with pytest.raises(scenarios.ScenarioError, match='torque limit'):
+        scenarios.with_torque_limit(spec, -1.0)
+
+
+def test_acceleration_limit_beyond_the_actuator_is_rejected(tmp_path):
+    import yaml
+    with open(scenarios.gain_file('paper'), encoding='utf-8') as stream:
+        doc = yaml.safe_load(stream)
+    doc['outer_controller']['ros__parameters']['acceleration_limit'] = [10.0, 0.2, 0.2]
+    path = tmp_path / 'fast.yaml'
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(scenarios.ScenarioError, match=r'acceleration_limit\[0\]'):
+        scenarios.resolve(params_path=str(path))

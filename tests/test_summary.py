@@ -222,3 +222,55 @@ def test_timeseries_grows_past_its_capacity():
     for k in range(100):
         series.append({'t': float(k)})
     np.testing.assert_array_equal(series['t'], np.arange(100.0))
+
+
+def test_peak_relative_convergence_on_a_known_pulse():
+    # Norm rises linearly to 2.0 at t = 1 s, decays linearly to 0 at t = 3 s, then stays 0.
+    t = np.arange(0, 1001) * DT
+    norm = np.where(t <= 1.0, 2.0 * t, np.maximum(0.0, 2.0 - (t - 1.0)))
+    peak, t_peak, converged = summary_mod.peak_relative_convergence(t, norm, 0.1, 5.0)
+    assert peak == pytest.approx(2.0, abs=EXACT)
+    assert t_peak == pytest.approx(1.0, abs=EXACT)
+    # 10 % of the peak = 0.2, reached on the decay at t = 2.8 s (first sample <= 0.2).
+    first = t[(t > 1.0) & (norm <= 0.2 + 1e-12)][0]
+    assert converged == pytest.approx(first, abs=EXACT)
+    assert 2.79 < converged < 2.81
+    # The rise before the peak is below 10 % too, but it does not count (it is before t_peak).
+    assert summary_mod.peak_relative_convergence(t, norm, 0.1, 8.0)[2] is None
+
+
+def test_peak_relative_convergence_degenerate_inputs():
+    t = np.arange(0, 10) * DT
+    assert summary_mod.peak_relative_convergence(t, np.full(10, np.nan)) == (None, None, None)
+    assert summary_mod.peak_relative_convergence(t, np.zeros(10))[2] is None
+
+
+def test_inner_error_inside_the_band_gets_a_peak_relative_time():
+    # The synthetic rate error is omega_c_z - wz = error: at most 0.02 rad = 1.15 deg/s, so it
+    # leaves the 0.5 deg/s band; its peak is at t = 0 and it is 0 from t = 1 s.
+    summary = summary_mod.summarize(_synthetic(), _scenario(), wall_time_s=1.0)
+    inner = summary['convergence']['inner']
+    assert inner['peak_deg_s'] == pytest.approx(math.degrees(0.02), abs=EXACT)
+    assert inner['peak_t_s'] == pytest.approx(0.0, abs=EXACT)
+    assert inner['peak_fraction'] == summary_mod.PEAK_FRACTION
+    # error <= 0.1 * 0.02 from 0.02 (1 - t) <= 0.002, i.e. t >= 0.9 s.
+    assert inner['below_fraction_of_peak_s'] == pytest.approx(0.9, abs=DT + EXACT)
+    end = summary['torque']['after_transient_from_s']
+    assert end == pytest.approx(max(summary['convergence']['outer']['converged_s'],
+                                    inner['below_fraction_of_peak_s']), abs=EXACT)
+
+
+def test_torque_after_the_transient():
+    # Saturated (M_x = LIMIT) until 0.5 s, then 1e5 sin(t): after the transient the peak is
+    # that of the sine over the remaining rows, the step change that of its difference.
+    series = _synthetic(saturate_until=0.5)
+    summary = summary_mod.summarize(series, _scenario(), wall_time_s=1.0)
+    start = summary['torque']['after_transient_from_s']
+    assert start is not None and start > 0.5
+    t = series.column('t')
+    m_x = series.column('M_x')[t >= start]
+    assert summary['torque']['max_abs_after_transient_Nm']['x'] == pytest.approx(
+        np.abs(m_x).max(), abs=EXACT)
+    assert summary['torque']['max_abs_step_change_after_transient_Nm']['x'] == pytest.approx(
+        np.abs(np.diff(m_x)).max(), abs=EXACT)
+    assert summary['torque']['max_abs_after_transient_Nm']['x'] < LIMIT

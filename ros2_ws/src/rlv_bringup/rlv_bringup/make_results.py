@@ -5,8 +5,9 @@ Usage::
     python -m rlv_bringup.make_results [--out-dir docs] [--duration 500] [--quick]
 
 Runs the three scenarios (proposed, steso, compared) with both gain sets (paper, theory) for
-the full flight, plus one sensitivity run of the proposed scenario with the actuator limit at
-the scale of the paper's reported peak torque (5e5 N m), then writes:
+the full flight, plus sensitivity runs of the proposed scenario with other actuator limits
+(`SENSITIVITY_LIMITS_NM`, outer acceleration limit rescaled with it), replays SESO and STESO
+open loop on the proposed flights (same-flight observer comparison), then writes:
 
 * ``docs/results.md``: Table 4 of Mu et al. (2019) side by side with the measured figures,
   the convergence times, peak rates, torques (applied, demand, limit), observer errors;
@@ -17,16 +18,19 @@ the scale of the paper's reported peak torque (5e5 N m), then writes:
 Nothing in the report is typed by hand: every number comes from the summaries.
 """
 import argparse
-import copy
 import datetime
 import os
 import platform
 import sys
+import textwrap
+
+import numpy as np
 
 from rlv_bringup.core import closed_loop
 from rlv_bringup.core import plots
 from rlv_bringup.core import scenarios
 from rlv_bringup.core import summary as summary_mod
+from rlv_bringup.core import timeseries as tsc
 
 PAPER = {  # design notes sec. 6 (Mu et al. 2019, Table 4 and Sec. V text)
     'proposed': {'alpha': 1.028, 'beta': 0.18, 'gamma': 0.89},
@@ -38,7 +42,6 @@ PAPER = {  # design notes sec. 6 (Mu et al. 2019, Table 4 and Sec. V text)
 }
 SCENARIO_ORDER = ('proposed', 'steso', 'compared')
 GAIN_ORDER = ('paper', 'theory')
-SENSITIVITY_LIMIT_NM = 5.0e5
 SENSITIVITY_LIMITS_NM = (5.0e5, 1.0e6, 2.0e6)
 
 
@@ -68,11 +71,8 @@ def run_case(spec, label, progress=True):
 
 
 def _limited_spec(spec, limit):
-    params = copy.deepcopy(spec.params)
-    for node in ('rlv_plant', 'inner_controller'):
-        params[node]['torque_limit'] = [limit, limit, limit]
-    return scenarios.RunSpec(spec.scenario, spec.observer, spec.law, spec.gains + '-limit',
-                             spec.params_path, params, spec.duration_s, spec.dt)
+    """The sensitivity run: torque limit AND outer acceleration limit rescaled together."""
+    return scenarios.with_torque_limit(spec, limit)
 
 
 def table4(summaries):
@@ -100,6 +100,17 @@ def _row(label, getter, summaries, paper=None):
     return '| ' + ' | '.join(cells) + ' |'
 
 
+def _worst(per_axis):
+    values = [v for v in (per_axis or {}).values() if v is not None]
+    return max(values) if values else None
+
+
+def _peak_at(summary, loop):
+    block = summary['convergence'][loop]
+    peak = block.get('peak_deg', block.get('peak_deg_s'))
+    return f"{_fmt(peak)} ({_fmt(block['peak_t_s'])})" if peak is not None else None
+
+
 def detail_table(summaries):
     """Everything else of the comparison, one row per figure."""
     header = ('| figure | paper | '
@@ -117,6 +128,16 @@ def detail_table(summaries):
              lambda s: s['convergence']['outer']['settled_to_end_s'], summaries))
     add(_row('convergence inner [s]', lambda s: s['convergence_time_s']['inner'], summaries,
              _fmt(PAPER['convergence_inner_s'])))
+    add(_row('peak attitude error norm [deg] (at t [s])', lambda s: _peak_at(s, 'outer'),
+             summaries))
+    add(_row('peak rate error norm [deg/s] (at t [s])', lambda s: _peak_at(s, 'inner'),
+             summaries))
+    add(_row('outer: below 10 % of peak (held 5 s) [s]',
+             lambda s: s['convergence']['outer']['below_fraction_of_peak_s'], summaries,
+             _fmt(PAPER['convergence_outer_s'])))
+    add(_row('inner: below 10 % of peak (held 5 s) [s]',
+             lambda s: s['convergence']['inner']['below_fraction_of_peak_s'], summaries,
+             _fmt(PAPER['convergence_inner_s'])))
     for axis in ('wx', 'wy', 'wz'):
         add(_row(f'peak rate {axis} [deg/s] (signed)', lambda s, a=axis: s['peak_rate_deg_s'][a],
                  summaries, _fmt(PAPER['peak_rates_deg_s'][axis])))
@@ -129,6 +150,14 @@ def detail_table(summaries):
     for axis in 'xyz':
         add(_row(f'peak demand / limit, {axis}',
                  lambda s, a=axis: s['torque']['demand_over_limit'][a], summaries))
+    for axis in 'xyz':
+        add(_row(f'max abs M_{axis} after the transient [N m]',
+                 lambda s, a=axis: s['torque']['max_abs_after_transient_Nm'][a], summaries))
+    add(_row('max step change of M after the transient, worst axis [N m]',
+             lambda s: _worst(s['torque']['max_abs_step_change_after_transient_Nm']),
+             summaries))
+    add(_row('transient end (both loops converged) [s]',
+             lambda s: s['torque']['after_transient_from_s'], summaries))
     add(_row('time with an axis saturated [s]', lambda s: s['torque']['saturated_time_s'],
              summaries))
     add(_row('last saturated step [s]', lambda s: s['torque']['last_saturated_t_s'],
@@ -144,6 +173,59 @@ def detail_table(summaries):
     add(_row('max dynamic pressure [kPa]', lambda s: s['flight']['max_qbar_Pa'] / 1e3,
              summaries))
     add(_row('real-time factor', lambda s: s['real_time_factor'], summaries))
+    return '\n'.join(lines)
+
+
+def same_flight_observers(series, spec, after_s):
+    """SESO and STESO replayed on the signals of one flight (the paper's Table 2 sense).
+
+    Returns ``{observer: {loop: {'whole': stats, 'after_convergence': stats}}}`` with the
+    statistics of `summary.error_stats` (SI units), plus ``after_s`` and the flight's name.
+    """
+    truth = {'outer': series.columns_array(tsc.OUTER_TRUTH_COLUMNS),
+             'inner': series.columns_array(tsc.INNER_TRUTH_COLUMNS)}
+    t = series.column('t')
+    after = t >= after_s if after_s is not None else np.zeros(len(t), dtype=bool)
+    result = {'flight': f'{spec.scenario} / {spec.gains}', 'after_s': after_s, 'errors': {}}
+    for kind in ('seso', 'steso'):
+        df_hat, dd_hat = closed_loop.replay_observers(series, spec, kind)
+        result['errors'][kind] = {}
+        for loop, hat in (('outer', df_hat), ('inner', dd_hat)):
+            error = hat - truth[loop]
+            result['errors'][kind][loop] = {
+                'whole': summary_mod.error_stats(error),
+                'after_convergence': summary_mod.error_stats(error[after]),
+                'series': error}
+    return result
+
+
+def _strip_series(same):
+    """The JSON form of `same_flight_observers` (without the error arrays)."""
+    return {'flight': same['flight'], 'after_s': same['after_s'],
+            'errors': {kind: {loop: {k: v for k, v in block.items() if k != 'series'}
+                              for loop, block in loops.items()}
+                       for kind, loops in same['errors'].items()}}
+
+
+def observer_table(same_by_gains):
+    """Max and RMS estimation error of SESO and STESO fed with the same flight's signals."""
+    lines = ['| flight | loop [unit] | observer | max abs, whole run (x, y, z) | '
+             'max abs after convergence (x, y, z) | RMS after convergence |',
+             '|---|---|---|---|---|---|']
+    for gains in GAIN_ORDER:
+        same = same_by_gains.get(gains)
+        if same is None:
+            continue
+        for loop, unit in (('outer', 'rad/s'), ('inner', 'rad/s^2')):
+            for kind in ('seso', 'steso'):
+                block = same['errors'][kind][loop]
+                whole = block['whole']['per_axis_max'] or {}
+                after = block['after_convergence']['per_axis_max'] or {}
+                lines.append('| ' + ' | '.join([
+                    same['flight'], f'{loop} [{unit}]', kind.upper(),
+                    ', '.join(_fmt(whole.get(a)) for a in 'xyz'),
+                    ', '.join(_fmt(after.get(a)) for a in 'xyz'),
+                    _fmt(block['after_convergence']['rms'])]) + ' |')
     return '\n'.join(lines)
 
 
@@ -166,57 +248,193 @@ def sensitivity_table(sensitivity, shipped):
     return '\n'.join(lines)
 
 
-def _discussion(summaries, sensitivity):
-    prop = summaries[('proposed', 'paper')]
-    demand = prop['torque']['max_abs_demand_Nm'] or {}
-    limit = prop['torque']['limit_Nm'] or {}
-    low = sensitivity[SENSITIVITY_LIMIT_NM]
-    sens_status = low['status']
-    sens_message = low['message'] or ''
-    peak_torque = max(v for v in prop['max_abs_torque_Nm'].values() if v is not None)
-    return f"""## Discussion (differences from the paper and why)
+def _axis_of_max(per_axis):
+    items = [(v, k) for k, v in (per_axis or {}).items() if v is not None]
+    return max(items)[1] if items else None
 
-- **Initial sideslip error dominates Table 4's beta.** The paper's initial attitude has
+
+def _p_sideslip(prop):
+    return f"""- **Initial sideslip error dominates Table 4's beta.**
+  The paper's initial attitude has
   beta = -2.0498 deg and the guidance commands beta_d = 0 from t = 0 (Sec. V); every run here
-  therefore starts with a 2.05 deg beta error, and the whole-run maximum of beta is that
-  initial value ({_fmt(prop['max_abs_attitude_error_deg']['beta'])} deg for proposed / paper).
-  The paper's 0.18 deg cannot include its own initial condition; compare it with the
-  *after-convergence* row instead.
-- **Actuator limit and chattering.** The paper reports a peak torque below 4e5 N m but
-  gives no limit. With Table 3's gains at dt = 0.01 s the discrete super-twisting term
-  k1 s/||s||^(1/2) of (24) makes the rate command chatter step to step (alpha error
-  +-0.01 deg, rate error up to {_fmt(prop['max_abs_rate_error_deg_s']['wz'])} deg/s in
-  pitch after the transient); its backward difference is fed forward in (41), so the inner
-  law commands a torque alternating between about +-4e6 and +-5e6 N m on yaw and pitch for
-  the whole flight (figures/torque.png). Peak demand
-  {_fmt(max(v for v in demand.values() if v is not None) if demand else None)} N m (initial
-  sideslip transient) against the limit {_fmt(limit.get('y'))} N m per axis; applied peak
-  {_fmt(peak_torque)} N m; an axis is at the limit for {_fmt(prop['torque'][
-      'saturated_time_s'])} s of the flight. With a {_fmt(SENSITIVITY_LIMIT_NM)} N m limit
-  (the paper's torque scale) the run ends **{sens_status}**: {sens_message or 'completed'}
-  (sensitivity table). The torque figures are therefore not comparable with the paper's;
-  the chattering is a property of the printed gains discretised at 100 Hz, not of the
-  plant (it is there without disturbance and without the feed-forward, measured during
-  development).
-- **Theory-consistent gains (gamma = 0.5).** sn^0.5 has an unbounded slope at 0 (bounded
-  only by the 1e-3 boundary layer), which at dt = 0.01 s amplifies the chattering: proposed /
-  theory completes the flight with an axis saturated for {_fmt(summaries[('proposed',
-      'theory')]['torque']['saturated_time_s'])} s, steso / theory ends
-  **{summaries[('steso', 'theory')]['status']}** ({summaries[('steso', 'theory')]['message']
-      or 'completed'}). The compared law ignores k and gamma, so its two columns are equal.
-- **Compared controller.** [1] is not available; the compared law is the proposed law
+  therefore starts with that beta error, and the whole-run maximum of beta is
+  {_fmt(prop['max_abs_attitude_error_deg']['beta'])} deg for proposed / paper. The paper's
+  0.18 deg cannot include its own initial condition; compare it with the *after-convergence*
+  row instead ({_fmt(prop['max_abs_attitude_error_after_convergence_deg']['beta'])} deg here).
+"""
+
+
+def _p_torque(prop):
+    torque = prop['torque']
+    demand = torque['max_abs_demand_Nm'] or {}
+    limit = torque['limit_Nm'] or {}
+    axis = _axis_of_max(demand)
+    after = torque['max_abs_after_transient_Nm'] or {}
+    step = _worst(torque['max_abs_step_change_after_transient_Nm'])
+    worst_limit = min(v for v in limit.values()) if limit else None
+    worst_after = _worst(after)
+    below = ('i.e. below' if worst_after is not None and worst_after < PAPER['max_torque_Nm']
+             else 'i.e. NOT below')
+    chatter = ('changes by at most {} N m from one step to the next ({:.2g} % of the limit): no '
+               'step-to-step chattering'.format(_fmt(step), 100 * step / worst_limit)
+               if step is not None and worst_limit and step < 0.05 * worst_limit else
+               'changes by up to {} N m from one step to the next: it chatters'.format(
+                   _fmt(step)))
+    return f"""- **Actuator limit and torque.**
+  The paper reports a peak torque below 4e5 N m and gives
+  no limit; the files ship {_fmt(limit.get('y'))} N m per axis (docs/scenarios.md, limit
+  sweep). The super-twisting laws are discretised implicitly and the outer rate command is
+  rate- and acceleration-limited with anti-windup (docs/controllers.md). Proposed / paper: peak
+  unsaturated demand {_fmt(demand.get(axis))} N m on axis {axis} (demand / limit
+  {_fmt(torque['demand_over_limit'][axis] if axis else None)}), applied peak
+  {_fmt(_worst(prop['max_abs_torque_Nm']))} N m; an axis is at the limit for
+  {_fmt(torque['saturated_time_s'])} s in all, the last time at t =
+  {_fmt(torque['last_saturated_t_s'])} s. After the initial transient (t >=
+  {_fmt(torque['after_transient_from_s'])} s, both loops converged) the applied torque peaks
+  at ({', '.join(_fmt(after.get(a)) for a in 'xyz')}) N m on (x, y, z), {below} the
+  paper's 4e5 N m, and {chatter} (figures/torque.png).
+"""
+
+
+def _p_sensitivity(sensitivity, prop):
+    parts = []
+    for limit, summ in sorted(sensitivity.items()):
+        errors = summ['max_abs_attitude_error_after_convergence_deg']
+        worst = _worst(errors)
+        parts.append(f"{_fmt(limit)} N m: **{summ['status']}**, worst after-convergence error "
+                     f"{_fmt(worst)} deg, saturated {_fmt(summ['torque']['saturated_time_s'])} "
+                     f"s, outer convergence {_fmt(summ['convergence_time_s']['outer'])} s")
+    shipped = prop['torque']['limit_Nm']['y']
+    return f"""- **Sensitivity to the actuator limit.**
+  The limit is changed in the plant and the inner
+  controller, and the outer acceleration limit is rescaled with it
+  (`scenarios.with_torque_limit`: acceleration_limit J0 / torque_limit kept at its shipped
+  fraction, so a larger actuator also gets a faster command). {'; '.join(parts)}; shipped
+  {_fmt(shipped)} N m: worst after-convergence error
+  {_fmt(_worst(prop['max_abs_attitude_error_after_convergence_deg']))} deg.
+"""
+
+
+def _p_theory(summaries):
+    prop_p, prop_t = summaries[('proposed', 'paper')], summaries[('proposed', 'theory')]
+    steso_t = summaries[('steso', 'theory')]
+    comp_p, comp_t = summaries[('compared', 'paper')], summaries[('compared', 'theory')]
+    same = comp_p['max_abs_attitude_error_deg'] == comp_t['max_abs_attitude_error_deg']
+    relation = ('so its paper and theory columns are identical' if same else
+                'yet its paper and theory columns differ (check the gain files)')
+    return f"""- **Theory-consistent gains (gamma = 0.5).** Proposed / theory ends
+  **{prop_t['status']}**, steso / theory **{steso_t['status']}**. Whole-run alpha and gamma
+  maxima (Table 4) are {_fmt(prop_t['max_abs_attitude_error_deg']['alpha'])} and
+  {_fmt(prop_t['max_abs_attitude_error_deg']['gamma'])} deg against
+  {_fmt(prop_p['max_abs_attitude_error_deg']['alpha'])} and
+  {_fmt(prop_p['max_abs_attitude_error_deg']['gamma'])} deg with the printed gamma = 1.5; the
+  peak demand / limit is {_fmt(_worst(prop_t['torque']['demand_over_limit']))} (paper gains:
+  {_fmt(_worst(prop_p['torque']['demand_over_limit']))}), with
+  {_fmt(prop_t['torque']['saturated_time_s'])} s saturated (paper gains:
+  {_fmt(prop_p['torque']['saturated_time_s'])} s). The compared law has no gamma, {relation}.
+"""
+
+
+def _p_compared(summaries):
+    prop, comp = summaries[('proposed', 'paper')], summaries[('compared', 'paper')]
+    a_p, a_c = (prop['max_abs_attitude_error_deg']['alpha'],
+                comp['max_abs_attitude_error_deg']['alpha'])
+    order = 'smaller' if a_p < a_c else 'larger'
+    return f"""- **Compared controller.**
+  [1] is not available; the compared law is the proposed law
   without the fast-terminal integral (rlv_controller/core/compared.py) with the same gains,
-  disturbance compensation and anti-windup. It is not weakened on purpose, so a 7.2 deg
-  alpha error is not expected: the paper's gap between the two controllers depends on [1].
-- **Convergence times** are measured with the band definition of docs/summary-schema.md;
-  the paper does not define its 1.6 s / 1.8 s. The inner band (0.5 deg/s on the rate error)
-  is not held for 5 s in runs whose rate command chatters: `n/a` then means "the rate error
-  keeps leaving the band", which the rate-error rows quantify.
-- **Trajectory, disturbance, guidance, aerodynamics** are the documented choices of
+  limits, disturbance compensation and anti-windup, fed by the STESO. It is not weakened on
+  purpose. Its whole-run alpha error is {_fmt(a_c)} deg against {_fmt(a_p)} deg for the
+  proposed scenario: the proposed scenario's error is {order} here, and the paper's gap (1.028 vs 7.2 deg)
+  is not reproduced, which depends on [1].
+"""
+
+
+def _p_convergence(prop):
+    outer, inner = prop['convergence']['outer'], prop['convergence']['inner']
+    inner_peak = inner.get('peak_deg_s')
+    never_left = (inner_peak is not None and inner_peak <= inner['band_deg_s'])
+    if never_left:
+        inner_text = f"""The inner rate-error norm peaks at {_fmt(inner_peak)} deg/s (t =
+  {_fmt(inner['peak_t_s'])} s), inside its {_fmt(inner['band_deg_s'])} deg/s band from
+  t = 0: the rate command starts from 0 and is rate- and acceleration-limited, so the inner
+  loop follows it closely from the first step, and `convergence inner` =
+  {_fmt(inner['converged_s'])} s is true by the definition but says nothing about a
+  transient."""
+    else:
+        inner_text = f"""The inner rate-error norm peaks at {_fmt(inner_peak)} deg/s (t =
+  {_fmt(inner['peak_t_s'])} s) and enters its {_fmt(inner['band_deg_s'])} deg/s band at
+  {_fmt(inner['converged_s'])} s."""
+    return f"""- **Convergence times**
+  (definitions: docs/summary-schema.md; the paper does not define
+  its 1.6 s / 1.8 s). Proposed / paper: the attitude-error norm enters the
+  {_fmt(outer['band_deg'])} deg band for good (5 s hold) at {_fmt(outer['converged_s'])} s
+  (paper: 1.6 s). {inner_text} The peak-relative figure (below 10 % of the error's own
+  peak, held 5 s) is {_fmt(outer['below_fraction_of_peak_s'])} s for the outer loop and
+  {_fmt(inner['below_fraction_of_peak_s'])} s for the inner loop (paper: 1.6 s, 1.8 s). The
+  rate command that removes the initial sideslip is rate- and acceleration-limited (peak yaw
+  rate {_fmt(prop['peak_rate_deg_s']['wy'])} deg/s, limit 20 deg/s); the sensitivity runs
+  show how the outer time changes when the acceleration limit scales with the actuator.
+"""
+
+
+def _p_peak_rates(prop):
+    rates = prop['peak_rate_deg_s']
+    return f"""- **Peak rates** (Fig. 7): ({', '.join(_fmt(rates[a]) for a in ('wx', 'wy', 'wz'))})
+  deg/s against the paper's (-24.18, 2.504, 4.859) deg/s. The roll rate comes from the bank
+  reversals of the guidance (docs/guidance.md), which are this project's choice; the
+  paper's trajectory and bank profile are unknown.
+"""
+
+
+def _p_observers(same_by_gains):
+    same = same_by_gains.get('paper')
+    if same is None:
+        return ''
+    err = same['errors']
+    after_seso = err['seso']['outer']['after_convergence']['max']
+    after_steso = err['steso']['outer']['after_convergence']['max']
+    inner_seso = err['seso']['inner']['after_convergence']['max']
+    inner_steso = err['steso']['inner']['after_convergence']['max']
+
+    def word(a, b):
+        return 'lower' if a < b else 'not lower'
+    return f"""- **Observers on the same flight (the paper's Table 2 sense).** In closed loop each
+  observer flies its own flight; here both are replayed open loop on the signals of the
+  {same['flight']} flight (`closed_loop.replay_observers`; the SESO replay reproduces the
+  flight's own estimates exactly). After convergence (t >= {_fmt(same['after_s'])} s) the
+  maximum outer error is {_fmt(after_seso)} rad/s for the SESO and {_fmt(after_steso)} rad/s
+  for the STESO ({word(after_seso, after_steso)} for the SESO), the inner
+  {_fmt(inner_seso)} against {_fmt(inner_steso)} rad/s^2 ({word(inner_seso, inner_steso)}
+  for the SESO). The paper's Table 2 (SESO 0.1292, STESO -0.3081) is a SISO test with another
+  disturbance and is not comparable in magnitude.
+"""
+
+
+def _reflow(paragraphs):
+    """Re-wrap generated bullets (numbers of any length) to 95 columns."""
+    out = []
+    for bullet in paragraphs.split('\n- '):
+        text = ' '.join(bullet.split())
+        text = text[2:] if text.startswith('- ') else text
+        out.append(textwrap.fill(text, width=95, initial_indent='- ',
+                                 subsequent_indent='  ', break_on_hyphens=False))
+    return '\n'.join(out) + '\n'
+
+
+def _discussion(summaries, sensitivity, same_by_gains):
+    prop = summaries[('proposed', 'paper')]
+    return ('## Discussion (differences from the paper and why)\n\n'
+            'Every number below is read from the runs of this report.\n\n'
+            + _reflow(_p_sideslip(prop) + _p_torque(prop) + _p_sensitivity(sensitivity, prop)
+            + _p_theory(summaries) + _p_compared(summaries) + _p_convergence(prop)
+            + _p_peak_rates(prop) + _p_observers(same_by_gains)
+            + """- **Trajectory, disturbance, guidance, aerodynamics**
+  are the documented choices of
   docs/plant.md, docs/guidance.md and docs/scenarios.md (HORUS-2B data, US76, bank-reversal
   guidance with the large manoeuvre at 77-150 s); the paper's own are unknown, so absolute
   numbers can only be compared in order of magnitude.
-"""
+"""))
 
 
 def speed_section(out_dir):
@@ -243,14 +461,15 @@ bounds of the cost, the split is what matters.
 """
 
 
-def write_report(out_dir, summaries, sensitivity, duration):
+def write_report(out_dir, summaries, sensitivity, duration, same_by_gains):
     """Write docs/results.md from the summaries."""
     prop = summaries[('proposed', 'paper')]
     now = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
     text = f"""# Results: the reference closed loop against Mu et al. (2019)
 
 Generated by `python -m rlv_bringup.make_results` on {now} ({platform.python_version()},
-{platform.machine()}) from {len(summaries) + 1} runs of {duration:g} s each (dt = 0.01 s),
+{platform.machine()}) from {len(summaries) + len(sensitivity)}
+runs of {duration:g} s each (dt = 0.01 s),
 configurations `rlv_bringup/config/paper.yaml` (Table 3 as printed, gamma = 1.5) and
 `theory.yaml` (gamma = 0.5, 0 < gamma < 1 as eqs. 21/39 require). Scenarios: proposed =
 super-twisting laws (24)/(41) + SESO, steso = same laws + STESO (42), compared = compared law
@@ -272,15 +491,29 @@ controller (the shipped files use {_fmt(prop['torque']['limit_Nm']['y'])} N m):
 
 {sensitivity_table(sensitivity, prop)}
 
-{_discussion(summaries, sensitivity)}
+## Observers on the same flight (SESO against STESO)
+
+Both observer classes replayed open loop on the signals of the proposed flight of each gain
+set (the paper compares its observers on one disturbance, Table 2); estimate minus truth of
+Delta f (outer) and Delta d (inner); after convergence = from the outer convergence time on.
+
+{observer_table(same_by_gains)}
+
+![same-flight outer](figures/observers_same_flight_outer.png)
+![same-flight inner](figures/observers_same_flight_inner.png)
+
+{_discussion(summaries, sensitivity, same_by_gains)}
 ## Wind-up under saturation
 
 The inner controller (rlv_controller, `anti_windup: true`) uses conditional integration:
 on a saturated axis the super-twisting state chi_omega and the surface integral of (39) are
-held when their increment would deepen the saturation. The outer loop has no information
-about the inner saturation and integrates on. Time with an axis at the limit and the last
-saturated step are in the table above (proposed / paper: {_fmt(prop['torque'][
-    'saturated_time_s'])} s, last at t = {_fmt(prop['torque']['last_saturated_t_s'])} s).
+held when their increment would deepen the saturation. The outer controller limits its rate
+command (rate and acceleration limits, docs/controllers.md) and, while a limit is active,
+holds chi_Omega and its surface integral in the same way (`anti_windup: true`). The inner
+saturation itself is not signalled to the outer loop; the acceleration limit (half of the
+actuator's authority) keeps the inner loop off its limit after the initial transient:
+proposed / paper is saturated for {_fmt(prop['torque']['saturated_time_s'])} s in all, the
+last time at t = {_fmt(prop['torque']['last_saturated_t_s'])} s.
 
 {speed_section(out_dir)}
 ## Figures
@@ -320,7 +553,12 @@ def report_from_json(out_dir):
         os.path.join(results, f'proposed_paper_limit_{limit:g}.json'))
         for limit in SENSITIVITY_LIMITS_NM}
     duration = summaries[('proposed', 'paper')]['scenario']['duration_s']
-    write_report(out_dir, summaries, sensitivity, duration)
+    same_by_gains = {}
+    for gains in GAIN_ORDER:
+        path = os.path.join(results, f'observers_same_flight_{gains}.json')
+        if os.path.isfile(path):
+            same_by_gains[gains] = summary_mod.read_summary(path)
+    write_report(out_dir, summaries, sensitivity, duration, same_by_gains)
     print(f'make_results: rewrote {os.path.join(out_dir, "results.md")} from {results}')
     return 0
 
@@ -362,13 +600,32 @@ def main(argv=None):
         plots.plot_comparison({name: series[(name, gains)] for name in SCENARIO_ORDER},
                               figures, f'comparison_{gains}',
                               f'attitude tracking, {gains} gains: proposed, steso, compared')
+    same_by_gains = {}
+    for gains in GAIN_ORDER:
+        spec = scenarios.resolve('proposed', gains, duration_s=args.duration)
+        prop = summaries[('proposed', gains)]
+        same = same_flight_observers(series[('proposed', gains)], spec,
+                                     prop['convergence_time_s']['outer'])
+        same_by_gains[gains] = _strip_series(same)
+        summary_mod.write_summary(same_by_gains[gains], os.path.join(
+            results, f'observers_same_flight_{gains}.json'))
+        if gains == 'paper':
+            t = series[('proposed', gains)].column('t')
+            for loop in ('outer', 'inner'):
+                plots.plot_observer_errors(
+                    t, {kind.upper(): same['errors'][kind][loop]['series']
+                        for kind in ('seso', 'steso')},
+                    figures, f'observers_same_flight_{loop}',
+                    f'{loop} observer error (estimate - truth), SESO and STESO on the same '
+                    f'proposed / paper flight, t >= {same["after_s"]:.3g} s', loop,
+                    t_min=same['after_s'])
     steso_dir = os.path.join(figures, 'steso')
     os.makedirs(steso_dir, exist_ok=True)
     plots.plot_observer(series[('steso', 'paper')], steso_dir, 'steso / paper: outer observer',
                         'outer')
     plots.plot_observer(series[('steso', 'paper')], steso_dir, 'steso / paper: inner observer',
                         'inner')
-    write_report(args.out_dir, summaries, sensitivity, args.duration)
+    write_report(args.out_dir, summaries, sensitivity, args.duration, same_by_gains)
     print(f'make_results: wrote {os.path.join(args.out_dir, "results.md")}')
     return 0 if all(s['status'] == 'ok' for s in summaries.values()) else 1
 

@@ -100,6 +100,46 @@ def make_observer(kind, params):
     raise ValueError(f'unknown observer {kind!r}; expected "seso" or "steso"')
 
 
+def replay_observers(series, spec, kind):
+    """Run an observer pair open loop on the recorded signals of a flight.
+
+    The observers of the paper's Table 2 comparison (Sec. V) are judged on the *same*
+    disturbance; in closed loop each observer flies its own flight. This feeds an observer
+    class ``kind`` (``seso`` or ``stseso``) with exactly the inputs the flight software gave
+    the observers at every step of ``series`` (attitude, rates, Euler angles, command and its
+    rate, rate command and its rate, applied torque), through the same adapters, and returns
+    the estimates *used at step k* (before the update of step k), as the ``Df_hat`` /
+    ``Dd_hat`` columns hold them. The estimates never act on the flight (open loop): with the
+    flight's own observer class the replay reproduces those columns.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(df_hat, dd_hat)``, shape (n, 3) each [rad/s, rad/s^2].
+    """
+    from rlv_observer.core import loops as obs_loops
+    outer = make_observer(kind, spec.params['outer_observer'])
+    inner = make_observer(kind, spec.params['inner_observer'])
+    inertia = _inertia(spec.params['inner_observer'])
+    dt = float(spec.dt)
+    cols = series.columns_array
+    attitude, rates = cols(tsc.ATTITUDE_COLUMNS), cols(tsc.RATE_COLUMNS)
+    euler, command = cols(tsc.EULER_COLUMNS), cols(tsc.COMMAND_COLUMNS)
+    command_rate = cols(tsc.COMMAND_RATE_COLUMNS)
+    rate_cmd, rate_cmd_rate = cols(tsc.RATE_COMMAND_COLUMNS), cols(tsc.RATE_COMMAND_RATE_COLUMNS)
+    torque = cols(tsc.TORQUE_COLUMNS)
+    n = len(series)
+    df_hat, dd_hat = np.empty((n, 3)), np.empty((n, 3))
+    for k in range(n):
+        df_hat[k] = outer.disturbance_estimate
+        dd_hat[k] = inner.disturbance_estimate
+        obs_loops.outer_observer_update(outer, attitude[k], rates[k], euler[k], command[k],
+                                        command_rate[k], dt)
+        obs_loops.inner_observer_update(inner, rates[k], rate_cmd[k], rate_cmd_rate[k],
+                                        torque[k], inertia, dt)
+    return df_hat, dd_hat
+
+
 class _Components:
     """The six parts of the loop, built from the per-node parameter blocks of a `RunSpec`."""
 

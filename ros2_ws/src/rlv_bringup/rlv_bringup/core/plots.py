@@ -193,6 +193,27 @@ def plot_observer(series, outdir, title, loop):
     return _save(fig, outdir, f'observer_{loop}.png')
 
 
+def plot_observer_errors(t, errors_by_label, outdir, name, title, loop, t_min=None):
+    """Estimation error (estimate - truth) of several observers on the same flight.
+
+    ``errors_by_label`` maps a label to an (n, 3) array in SI units (rad/s for the outer
+    loop, rad/s^2 for the inner); plotted in degrees from ``t_min`` on (all if None).
+    """
+    unit = 'deg/s' if loop == 'outer' else 'deg/s$^2$'
+    symbol = r'\Delta f' if loop == 'outer' else r'\Delta d'
+    t = np.asarray(t)
+    mask = np.ones(t.shape, dtype=bool) if t_min is None else t >= t_min
+    fig, axes = _three_axes(title)
+    for j, (ax, axis) in enumerate(zip(axes, AXIS_LABELS)):
+        for i, (label, error) in enumerate(errors_by_label.items()):
+            ax.plot(t[mask], np.asarray(error)[mask, j] * DEG, f'C{i}', lw=0.8, label=label,
+                    alpha=0.85)
+        ax.set_ylabel(f'error ${symbol}_{axis}$ [{unit}]')
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc='best')
+    return _save(fig, outdir, f'{name}.png')
+
+
 def plot_run(series, outdir, label='', torque_limit=None):
     """Write every figure of one run into ``outdir``; returns the list of PNG paths."""
     os.makedirs(outdir, exist_ok=True)

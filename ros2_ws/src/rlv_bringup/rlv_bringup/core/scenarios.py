@@ -147,6 +147,58 @@ def _check_torque_limits(params, path):
             f'inner_controller.torque_limit = {ctrl!r}; one actuator, one limit')
 
 
+def _vector3(value):
+    """A per-axis parameter as 3 floats (a scalar applies to every axis); None if not numeric."""
+    values = value if isinstance(value, (list, tuple)) else [value] * 3
+    if len(values) != 3 or not all(isinstance(v, (int, float)) for v in values):
+        return None
+    return [float(v) for v in values]
+
+
+def _check_acceleration_limits(params, path):
+    """The outer loop must not command more angular acceleration than the actuator delivers.
+
+    ``outer_controller.acceleration_limit_i * J0_i <= torque_limit_i`` per axis (an infinite
+    or absent limit is "no limit" and passes); docs/scenarios.md.
+    """
+    accel = _vector3(params['outer_controller'].get('acceleration_limit', math.inf))
+    torque = _vector3(params['inner_controller'].get('torque_limit'))
+    inertia = _vector3(params['inner_controller'].get('inertia'))
+    if accel is None or torque is None or inertia is None:
+        return
+    for axis, (a, m, j) in enumerate(zip(accel, torque, inertia)):
+        if math.isfinite(a) and a * j > m * (1.0 + 1e-9):
+            raise ScenarioError(
+                f'{path}: outer_controller.acceleration_limit[{axis}] = {a:g} rad/s^2 asks for '
+                f'{a * j:.4g} N m > inner_controller.torque_limit[{axis}] = {m:g} N m '
+                f'(J0 = {j:g} kg m^2); rescale it with the torque limit')
+
+
+def with_torque_limit(spec, limit):
+    """A copy of ``spec`` with the actuator limit ``limit`` [N m] on every axis.
+
+    The plant and inner-controller limits are set, and the outer ``acceleration_limit`` is
+    rescaled by the same factor per axis, so that its fraction of the authority
+    (``acceleration_limit J0 / torque_limit``, 0.5 in the shipped files) is kept; an infinite
+    acceleration limit stays infinite. The gain label gets ``-limit``.
+    """
+    limit = float(limit)
+    if not math.isfinite(limit) or limit <= 0.0:
+        raise ScenarioError(f'torque limit {limit!r} N m must be finite and > 0')
+    params = copy.deepcopy(spec.params)
+    old = _vector3(params['inner_controller']['torque_limit'])
+    for node in ('rlv_plant', 'inner_controller'):
+        params[node]['torque_limit'] = [limit, limit, limit]
+    outer = params['outer_controller']
+    accel = _vector3(outer.get('acceleration_limit', math.inf))
+    if accel is not None and old is not None:
+        outer['acceleration_limit'] = [a * limit / m if math.isfinite(a) else a
+                                       for a, m in zip(accel, old)]
+    _check_acceleration_limits(params, spec.params_path)
+    return RunSpec(spec.scenario, spec.observer, spec.law, spec.gains + '-limit',
+                   spec.params_path, params, spec.duration_s, spec.dt)
+
+
 def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=None,
             params_path=None, duration_s=None):
     """Build the `RunSpec` of a run from the CLI choices.
@@ -169,7 +221,8 @@ def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=Non
     Raises
     ------
     ScenarioError
-        Unknown names, a missing node block, disagreeing torque limits or a bad duration.
+        Unknown names, a missing node block, disagreeing torque limits, an outer
+        acceleration limit beyond the actuator's authority or a bad duration.
     rlv_common.core.params.ParamFileError
         A missing or malformed parameter file.
     """
@@ -194,6 +247,7 @@ def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=Non
     for block in ('outer_controller', 'inner_controller'):
         params[block]['law'] = law
     _check_torque_limits(params, params_path)
+    _check_acceleration_limits(params, params_path)
     dt = params_mod.require_number(params[params_mod.WILDCARD], 'dt', strictly_positive=True,
                                    where='/**')
     duration_s = DEFAULT_DURATION_S if duration_s is None else float(duration_s)

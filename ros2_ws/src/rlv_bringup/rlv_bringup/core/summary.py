@@ -30,6 +30,10 @@ OUTER_BAND_DEG = 0.1
 INNER_BAND_DEG_S = 0.5
 # Convergence is "within the band for at least HOLD_S": the end of the initial transient.
 CONVERGENCE_HOLD_S = 5.0
+# Peak-relative convergence: below this fraction of the error norm's own peak (the absolute
+# band says nothing when the error never leaves it, e.g. the inner loop behind a rate- and
+# acceleration-limited command; docs/summary-schema.md).
+PEAK_FRACTION = 0.1
 # A torque sample is saturated when |M| >= (1 - SATURATION_RTOL) * limit.
 SATURATION_RTOL = 1e-9
 AXES_ATTITUDE = ('alpha', 'beta', 'gamma')
@@ -131,13 +135,41 @@ def settled_time(t, error_norm, band):
     return float(t[last_out + 1])
 
 
+def peak_relative_convergence(t, error_norm, fraction=PEAK_FRACTION,
+                              hold_s=CONVERGENCE_HOLD_S):
+    """Peak of ``error_norm`` and the first time after it from which the norm stays below
+    ``fraction`` of that peak for at least ``hold_s``.
+
+    Returns
+    -------
+    tuple
+        ``(peak, t_peak, converged_s)``; ``converged_s`` is ``None`` when no such stretch
+        exists, everything ``None`` when the norm has no finite sample or a zero peak.
+    """
+    finite = np.isfinite(error_norm)
+    if not finite.any():
+        return None, None, None
+    k_peak = int(np.nanargmax(np.where(finite, error_norm, -np.inf)))
+    peak = float(error_norm[k_peak])
+    if peak <= 0.0:
+        return peak, float(t[k_peak]), None
+    converged = convergence_time(t[k_peak:], error_norm[k_peak:], fraction * peak, hold_s)
+    return peak, float(t[k_peak]), converged
+
+
 def _convergence_block(t, error, band, unit):
     norm = np.linalg.norm(error, axis=1) if error.shape[0] else np.zeros(0)
+    peak, t_peak, relative = (peak_relative_convergence(t, norm) if len(t)
+                              else (None, None, None))
     return {
         'band_' + unit: band,
         'hold_s': CONVERGENCE_HOLD_S,
         'converged_s': convergence_time(t, norm, band) if len(t) else None,
         'settled_to_end_s': settled_time(t, norm, band) if len(t) else None,
+        'peak_' + unit: peak,
+        'peak_t_s': t_peak,
+        'peak_fraction': PEAK_FRACTION,
+        'below_fraction_of_peak_s': relative,
     }
 
 
@@ -178,10 +210,39 @@ def _limit_vector(torque_limit):
     return limit
 
 
-def _torque_block(series, t, torque_limit, dt):
+def error_stats(error):
+    """``rms``, ``max``, ``per_axis_rms``, ``per_axis_max`` of an (n, 3) error (finite rows)."""
+    return _error_stats(np.asarray(error, dtype=float).reshape(-1, 3))
+
+
+def _after_transient_torque(torque, t, start_s):
+    """Peak |M| and peak step-to-step |M_k - M_k-1| over the rows with t >= start_s."""
+    if start_s is None:
+        return None, None
+    after = torque[t >= start_s]
+    if after.shape[0] < 2:
+        return None, None
+    return (_per_axis(_nanmax_abs(after), AXES_XYZ),
+            _per_axis(_nanmax_abs(np.diff(after, axis=0)), AXES_XYZ))
+
+
+def transient_end(outer, inner):
+    """End of the initial transient: both loops converged (outer band, inner peak-relative).
+
+    ``max(outer.converged_s, inner.below_fraction_of_peak_s)``; None if either is None.
+    """
+    times = (outer['converged_s'], inner['below_fraction_of_peak_s'])
+    return None if any(v is None for v in times) else float(max(times))
+
+
+def _torque_block(series, t, torque_limit, dt, transient_end_s):
     torque = series.columns_array(tsc.TORQUE_COLUMNS)
     limit = _limit_vector(torque_limit)
+    peak_after, step_after = _after_transient_torque(torque, t, transient_end_s)
     block = {
+        'after_transient_from_s': transient_end_s,
+        'max_abs_after_transient_Nm': peak_after,
+        'max_abs_step_change_after_transient_Nm': step_after,
         'limit_Nm': _per_axis(limit, AXES_XYZ) if limit is not None else None,
         'max_abs_demand_Nm': None,
         'demand_over_limit': None,
@@ -302,7 +363,8 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
         'peak_rate_deg_s': _per_axis(_signed_peak(rates) * deg, AXES_RATE),
         'max_abs_rate_error_deg_s': _per_axis(_nanmax_abs(rate_error) * deg, AXES_RATE),
         'max_abs_torque_Nm': _per_axis(_nanmax_abs(torque), AXES_XYZ),
-        'torque': _torque_block(timeseries, t, scenario.get('torque_limit_Nm'), dt),
+        'torque': _torque_block(timeseries, t, scenario.get('torque_limit_Nm'), dt,
+                                transient_end(outer, inner)),
         'observer_estimation_error': {
             'outer': _observer_error(timeseries, tsc.OUTER_ESTIMATE_COLUMNS,
                                      tsc.OUTER_TRUTH_COLUMNS, after_mask),
