@@ -74,7 +74,8 @@ def check_row(row, bound=None):
     ``bound`` [rad] (default `DIVERGENCE_BOUND_DEG`).
     """
     bound = math.radians(DIVERGENCE_BOUND_DEG) if bound is None else bound
-    if not np.all(np.isfinite(row[:_FINITE_CHECK_END])):
+    # Per step: one ufunc on the slice, no np.all dispatch (the reference loop's hot path).
+    if not np.isfinite(row[:_FINITE_CHECK_END]).all():
         bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:_FINITE_CHECK_END])
                if not math.isfinite(value)]
         raise DivergenceError(f'non-finite {", ".join(bad)} at t = {row[0]:.2f} s')

@@ -26,21 +26,37 @@ class CommandFilter:
         if not np.all(np.isfinite(self.natural_frequency)) or np.any(self.natural_frequency <= 0):
             raise ValueError(f'natural_frequency must be positive and finite, got '
                              f'{self.natural_frequency.tolist()}')
-        self.value = np.zeros_like(self.natural_frequency)
-        self.rate = np.zeros_like(self.natural_frequency)
+        self._wn = tuple(float(w) for w in self.natural_frequency)
+        self._x = [0.0] * len(self._wn)   # command x (plain floats: the per-step path)
+        self._v = [0.0] * len(self._wn)   # its rate dx/dt
+
+    @property
+    def value(self):
+        """The filtered command x, a new ndarray."""
+        return np.array(self._x)
+
+    @property
+    def rate(self):
+        """Its rate dx/dt, a new ndarray."""
+        return np.array(self._v)
 
     def reset(self, value, rate=None):
         """Start at ``value`` (rate 0 unless given): no initial command transient."""
-        self.value = np.array(value, dtype=float).reshape(self.natural_frequency.shape)
-        self.rate = np.zeros_like(self.value) if rate is None else \
-            np.array(rate, dtype=float).reshape(self.value.shape)
+        x = np.array(value, dtype=float).reshape(self.natural_frequency.shape)
+        v = np.zeros_like(x) if rate is None else np.array(rate, dtype=float).reshape(x.shape)
+        self._x, self._v = x.tolist(), v.tolist()
 
     def update(self, raw, dt):
         """Advance one step of ``dt`` towards the raw command ``raw`` (forward Euler)."""
-        wn = self.natural_frequency
-        if not dt > 0.0 or np.any(wn * dt >= 1.0):
+        raw = np.asarray(raw, dtype=float).reshape(self.natural_frequency.shape)
+        self.update_floats(raw.tolist(), dt)
+
+    def update_floats(self, raw, dt):
+        """`update` with ``raw`` a sequence of floats (same arithmetic, element by element)."""
+        if not dt > 0.0 or any(w * dt >= 1.0 for w in self._wn):
             raise ValueError(f'dt = {dt!r} s must be > 0 and < 1/natural_frequency')
-        raw = np.asarray(raw, dtype=float)
-        accel = wn * wn * (raw - self.value) - 2.0 * wn * self.rate
-        self.value = self.value + dt * self.rate
-        self.rate = self.rate + dt * accel
+        x, v = self._x, self._v
+        for i, wn in enumerate(self._wn):
+            accel = wn * wn * (raw[i] - x[i]) - 2.0 * wn * v[i]
+            x[i] = x[i] + dt * v[i]
+            v[i] = v[i] + dt * accel

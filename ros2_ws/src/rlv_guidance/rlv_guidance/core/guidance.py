@@ -127,6 +127,18 @@ def _vector(value, size, name):
     return array
 
 
+def _floats(value, size, name):
+    """``value`` as a tuple of ``size`` finite floats (the per-step path: no ndarray work)."""
+    try:
+        values = tuple(float(v) for v in (value.tolist() if hasattr(value, 'tolist')
+                                          else value))
+    except (TypeError, ValueError):
+        values = ()
+    if len(values) != size or not all(math.isfinite(v) for v in values):
+        raise GuidanceError(f'{name} must be {size} finite numbers, got {value!r}')
+    return values
+
+
 class Guidance:
     """Attitude command generator (see the module docstring).
 
@@ -143,7 +155,7 @@ class Guidance:
         self.filter = CommandFilter(c.natural_frequency)
         self.step_index = 0
         self._roll_ref = c.roll_reference
-        self.raw_command = np.zeros(3)
+        self._raw = (0.0, 0.0, 0.0)
 
     @property
     def time(self):
@@ -153,45 +165,63 @@ class Guidance:
     @property
     def command(self):
         """``(attitude_command, attitude_command_rate)`` of the current step, ndarrays (3,)."""
-        return self.filter.value.copy(), self.filter.rate.copy()
+        return self.filter.value, self.filter.rate
 
     def raw(self, mach, position_l, orientation_q_lb, velocity_b, time):
         """Unfiltered command ``[alpha, beta, gamma]`` [rad] for the inputs at ``time``.
 
         Also returns the bank command [rad] used for gamma.
         """
+        command, bank = self._raw_floats(mach, position_l, orientation_q_lb, velocity_b, time)
+        return np.array(command), bank
+
+    def _raw_floats(self, mach, position_l, orientation_q_lb, velocity_b, time):
+        """`raw` on plain floats: ``((alpha, beta, gamma), bank)``."""
         mach = float(mach)
         if not math.isfinite(mach):
             raise GuidanceError(f'mach must be finite, got {mach!r}')
-        position = _vector(position_l, 3, 'position_L')
-        q_lb = _vector(orientation_q_lb, 4, 'orientation_q_LB')
-        v_b = _vector(velocity_b, 3, 'velocity_B')
-        velocity_l = frames.mat_vec(frames.dcm_from_quaternion(q_lb / np.linalg.norm(q_lb)),
-                                    v_b)
+        position = _floats(position_l, 3, 'position_L')
+        w, x, y, z = _floats(orientation_q_lb, 4, 'orientation_q_LB')
+        v_b = _floats(velocity_b, 3, 'velocity_B')
+        q_norm = math.sqrt(w * w + x * x + y * y + z * z)
+        if not q_norm > 0.0:
+            raise GuidanceError(f'orientation_q_LB must be non-zero, got {orientation_q_lb!r}')
+        q_lb = (w / q_norm, x / q_norm, y / q_norm, z / q_norm)
+        velocity_l = frames.mat_vec(frames.dcm_from_quaternion(q_lb), v_b)
         alpha = self.alpha_of_mach(mach)
         beta = self.config.beta
         bank = self.bank_of_time(time)
         c_lb = frames.dcm_lb_from_aero_bank(alpha, beta, bank, velocity_l, position,
                                             self.config.earth_radius)
-        _, _, gamma = frames.euler_from_dcm_bl(frames.transpose(c_lb))
+        # Roll of C_BL = C_LB^T (frames.euler_from_dcm_bl): atan2(C_BL[1][2], C_BL[2][2]).
+        gamma = math.atan2(c_lb[2][1], c_lb[2][2])
         gamma = frames.unwrap_near(gamma, self._roll_ref)
-        return np.array([alpha, beta, gamma]), bank
+        return (alpha, beta, gamma), bank
 
     def reset(self, mach, position_l, orientation_q_lb, velocity_b):
         """Restart at step 0: the filter starts on the raw command (zero rate)."""
         self.step_index = 0
         self._roll_ref = self.config.roll_reference
-        raw, _ = self.raw(mach, position_l, orientation_q_lb, velocity_b, 0.0)
+        raw, _ = self._raw_floats(mach, position_l, orientation_q_lb, velocity_b, 0.0)
         self._roll_ref = raw[2]
-        self.raw_command = raw
+        self._raw = raw
         self.filter.reset(raw)
 
     def update(self, mach, position_l, orientation_q_lb, velocity_b, dt):
         """Advance from step k to k+1 with the plant outputs of step k (odometry, Mach)."""
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
             raise GuidanceError(f'dt must be a positive number of seconds, got {dt!r}')
-        raw, _ = self.raw(mach, position_l, orientation_q_lb, velocity_b, self.time)
+        raw, _ = self._raw_floats(mach, position_l, orientation_q_lb, velocity_b, self.time)
         self._roll_ref = raw[2]
-        self.raw_command = raw
-        self.filter.update(raw, dt)
+        self._raw = raw
+        self.filter.update_floats(raw, dt)
         self.step_index += 1
+
+    @property
+    def raw_command(self):
+        """The raw command of the last reset/update, ndarray (3,) [rad]."""
+        return np.array(self._raw)
+
+    @raw_command.setter
+    def raw_command(self, value):
+        self._raw = tuple(float(v) for v in value)
