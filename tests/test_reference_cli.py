@@ -143,6 +143,10 @@ def test_divergent_run_writes_what_it_computed_then_exits_1(tmp_path):
     def tiny_actuators(doc):
         for node in ('rlv_plant', 'inner_controller'):
             doc[node]['ros__parameters']['torque_limit'] = [1.0e3, 1.0e3, 1.0e3]
+        # Consistent with the actuator (scenarios rejects a command faster than it).
+        inertia = doc['inner_controller']['ros__parameters']['inertia']
+        doc['outer_controller']['ros__parameters']['acceleration_limit'] = [
+            0.5 * 1.0e3 / j for j in inertia]
     params = _write_params(tmp_path / 'p.yaml', tiny_actuators)
     summary_path, csv_path = tmp_path / 's.json', tmp_path / 'ts.csv'
     result = _run('--params', params, '--duration', 60, '--quiet', '--summary', summary_path,
