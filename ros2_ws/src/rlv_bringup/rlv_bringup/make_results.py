@@ -616,8 +616,8 @@ def main(argv=None):
                     t, {kind.upper(): same['errors'][kind][loop]['series']
                         for kind in ('seso', 'steso')},
                     figures, f'observers_same_flight_{loop}',
-                    f'{loop} observer error (estimate - truth), SESO and STESO on the same '
-                    f'proposed / paper flight, t >= {same["after_s"]:.3g} s', loop,
+                    f'{loop} observer error, SESO vs STESO, same flight\n'
+                    f'(proposed / paper, t >= {same["after_s"]:.3g} s)', loop,
                     t_min=same['after_s'])
     steso_dir = os.path.join(figures, 'steso')
     os.makedirs(steso_dir, exist_ok=True)
