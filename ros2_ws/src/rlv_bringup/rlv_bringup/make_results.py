@@ -345,7 +345,8 @@ def _p_compared(summaries):
   without the fast-terminal integral (rlv_controller/core/compared.py) with the same gains,
   limits, disturbance compensation and anti-windup, fed by the STESO. It is not weakened on
   purpose. Its whole-run alpha error is {_fmt(a_c)} deg against {_fmt(a_p)} deg for the
-  proposed scenario: the proposed scenario's error is {order} here, and the paper's gap (1.028 vs 7.2 deg)
+  proposed scenario: the proposed scenario's error is {order} here, and the paper's gap
+  (1.028 vs 7.2 deg)
   is not reproduced, which depends on [1].
 """
 
@@ -397,6 +398,9 @@ def _p_observers(same_by_gains):
     inner_seso = err['seso']['inner']['after_convergence']['max']
     inner_steso = err['steso']['inner']['after_convergence']['max']
 
+    rms = {kind: {loop: err[kind][loop]['after_convergence']['rms'] for loop in err[kind]}
+           for kind in err}
+
     def word(a, b):
         return 'lower' if a < b else 'not lower'
     return f"""- **Observers on the same flight (the paper's Table 2 sense).** In closed loop each
@@ -406,7 +410,12 @@ def _p_observers(same_by_gains):
   maximum outer error is {_fmt(after_seso)} rad/s for the SESO and {_fmt(after_steso)} rad/s
   for the STESO ({word(after_seso, after_steso)} for the SESO), the inner
   {_fmt(inner_seso)} against {_fmt(inner_steso)} rad/s^2 ({word(inner_seso, inner_steso)}
-  for the SESO). The paper's Table 2 (SESO 0.1292, STESO -0.3081) is a SISO test with another
+  for the SESO) on the worst axis; the RMS after convergence is {_fmt(rms['seso']['outer'])}
+  against {_fmt(rms['steso']['outer'])} rad/s (outer, {word(rms['seso']['outer'],
+  rms['steso']['outer'])} for the SESO) and {_fmt(rms['seso']['inner'])} against
+  {_fmt(rms['steso']['inner'])} rad/s^2 (inner, {word(rms['seso']['inner'],
+  rms['steso']['inner'])} for the SESO); per axis see the table above. The paper's Table 2
+  (SESO 0.1292, STESO -0.3081) is a SISO test with another
   disturbance and is not comparable in magnitude.
 """
 
