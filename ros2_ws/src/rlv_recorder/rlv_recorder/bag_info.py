@@ -133,7 +133,10 @@ def main(argv=None):
         print(f'bag_info: error: {exc}', file=sys.stderr)
         return 2
     described = describe(reader)
-    print(json.dumps(described, indent=2) if args.json else render(described))
+    try:
+        print(json.dumps(described, indent=2) if args.json else render(described))
+    except BrokenPipeError:  # e.g. piped into head
+        sys.stderr.close()
     return 0 if reader.status == 'complete' else 1
 
 
