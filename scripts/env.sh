@@ -7,9 +7,23 @@ export RLV_VENV="${RLV_VENV:-$RLV_ROOT/.venv}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 unset ROS_STATIC_PEERS
 # A domain of its own unless the caller chose one (e.g. to watch a run from another shell):
-# derived from the PID so that parallel runs do not cross-talk. Fast DDS supports 0..101.
+# the first id from a PID-derived start whose lock file no other run holds (tests/conftest.py
+# takes the same locks). The lock's file descriptor is inherited by the script's processes,
+# so the id stays taken until the last of them exits. Fast DDS supports ids 0..101.
 if [ -z "${ROS_DOMAIN_ID:-}" ]; then
-  export ROS_DOMAIN_ID=$(( ($$ % 100) + 1 ))
+  _rlv_lock_dir="${TMPDIR:-/tmp}/rlv-ros-domains"
+  mkdir -p "$_rlv_lock_dir" 2>/dev/null || true
+  for _rlv_i in $(seq 0 99); do
+    _rlv_id=$(( ( ($$ + _rlv_i) % 100 ) + 1 ))
+    exec {_rlv_fd}>"$_rlv_lock_dir/$_rlv_id.lock" 2>/dev/null || continue
+    if flock -n "$_rlv_fd"; then
+      export ROS_DOMAIN_ID=$_rlv_id
+      break
+    fi
+    exec {_rlv_fd}>&-
+  done
+  [ -n "${ROS_DOMAIN_ID:-}" ] || export ROS_DOMAIN_ID=$(( ($$ % 100) + 1 ))
+  unset _rlv_i _rlv_id _rlv_lock_dir
 fi
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 export PYTHONUNBUFFERED=1

@@ -3,9 +3,11 @@
 Set before any test imports rclpy, so that every node created in-process or in a child
 process (which inherits os.environ) stays on loopback and never sees another run.
 """
+import fcntl
 import itertools
 import os
 import sys
+import tempfile
 
 import pytest
 
@@ -17,23 +19,46 @@ os.environ['PYTHONUNBUFFERED'] = '1'
 if 'AMENT_PREFIX_PATH' not in os.environ:
     os.environ['AMENT_PREFIX_PATH'] = sys.prefix
 
-# Fast DDS supports domain ids 0..101. Each test run takes a block of ids from its PID
-# (parallel runs on one machine get different blocks with high probability), and each
-# test that asks for `ros_domain_id` gets the next id of the block.
-_RUN_BASE = (os.getpid() * 7) % 90 + 1
-os.environ['ROS_DOMAIN_ID'] = str(_RUN_BASE)
-_domain_counter = itertools.count()
+# Fast DDS supports domain ids 0..101. Every id a test run uses is held with an exclusive
+# flock on /tmp/rlv-ros-domains/<id>.lock for as long as it is in use, so parallel test runs
+# (and scripts) on one machine never share a domain; the run's default id is held for the
+# whole session, and each test that asks for `ros_domain_id` gets one of its own.
+_LOCK_DIR = os.path.join(tempfile.gettempdir(), 'rlv-ros-domains')
+_FIRST_ID, _LAST_ID = 1, 100
+_search_start = itertools.count((os.getpid() * 7) % (_LAST_ID - _FIRST_ID + 1))
 
-REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+def _acquire_domain():
+    """Return (domain_id, open lock file) for a domain no other process holds."""
+    os.makedirs(_LOCK_DIR, exist_ok=True)
+    span = _LAST_ID - _FIRST_ID + 1
+    start = next(_search_start)
+    for offset in range(span):
+        domain = _FIRST_ID + (start + offset) % span
+        handle = open(os.path.join(_LOCK_DIR, f'{domain}.lock'), 'w')
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        return domain, handle
+    raise RuntimeError(f'no free ROS domain id in {_FIRST_ID}..{_LAST_ID} (all locked)')
+
+
+_SESSION_DOMAIN, _SESSION_LOCK = _acquire_domain()
+os.environ['ROS_DOMAIN_ID'] = str(_SESSION_DOMAIN)
 
 
 @pytest.fixture
 def ros_domain_id(monkeypatch):
-    """A ROS_DOMAIN_ID unique to this test within the run (also exported to children)."""
-    domain = (_RUN_BASE + next(_domain_counter)) % 100 + 1
+    """A ROS_DOMAIN_ID held by this test alone on this machine (also exported to children)."""
+    domain, handle = _acquire_domain()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    return domain
+    try:
+        yield domain
+    finally:
+        handle.close()
 
 
 @pytest.fixture
