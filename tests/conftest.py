@@ -61,6 +61,9 @@ def ros_domain_id(monkeypatch):
         handle.close()
 
 
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
 @pytest.fixture
 def repo_root():
     """Absolute path of the repository root."""

@@ -122,3 +122,14 @@ def test_bad_input_ends_with_a_clear_message(tmp_path, ros_domain_id, original):
         assert 'no bag at' in group.log(nothing)
         assert 'truncated' in group.log(truncated)
     shutil.rmtree(cut)
+
+
+def test_topic_without_recorded_qos_is_replayed_with_an_offer_every_subscriber_accepts():
+    """A bag with an empty offered_qos_profiles must still reach transient-local subscribers."""
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    from rlv_recorder.replay_node import qos_from_offers
+
+    qos = qos_from_offers([])
+    assert qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert qos.reliability == ReliabilityPolicy.RELIABLE

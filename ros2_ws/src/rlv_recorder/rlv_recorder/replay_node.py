@@ -49,6 +49,12 @@ class SyncTimeout(RuntimeError):
 def qos_from_offers(offers, depth_floor=MIN_DEPTH):
     """Publisher QoS from the recorded offers (reliability/durability adapted, deepest depth)."""
     adapted = qos_yaml.adapt_offers(offers)
+    if not offers:
+        # No recorded offer (the recorder never saw the publisher's QoS): offer the strongest
+        # policy, reliable + transient-local, which every subscriber's request is compatible with
+        # (a volatile offer is refused by the graph's transient-local subscriptions).
+        adapted['durability'] = DurabilityPolicy.TRANSIENT_LOCAL.value
+        adapted['reliability'] = ReliabilityPolicy.RELIABLE.value
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=max(adapted['depth'], depth_floor),
         reliability=ReliabilityPolicy(adapted['reliability']),
