@@ -15,7 +15,9 @@ if [ -z "${ROS_DOMAIN_ID:-}" ]; then
   mkdir -p "$_rlv_lock_dir" 2>/dev/null || true
   for _rlv_i in $(seq 0 99); do
     _rlv_id=$(( ( ($$ + _rlv_i) % 100 ) + 1 ))
-    exec {_rlv_fd}>"$_rlv_lock_dir/$_rlv_id.lock" 2>/dev/null || continue
+    # (no redirection on this exec: `exec ... 2>/dev/null` would silence the script's stderr)
+    [ -w "$_rlv_lock_dir" ] || break
+    exec {_rlv_fd}>"$_rlv_lock_dir/$_rlv_id.lock" || continue
     if flock -n "$_rlv_fd"; then
       export ROS_DOMAIN_ID=$_rlv_id
       break

@@ -58,3 +58,18 @@ def test_every_entry_script_pins_dds_to_loopback():
         text = script.read_text()
         assert 'env.sh' in text or 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in text, script.name
     assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+
+
+def test_env_sh_keeps_stderr_and_takes_a_domain(tmp_path):
+    """Sourcing env.sh must not swallow the script's stderr (error messages) and sets a domain."""
+    import subprocess
+    env_sh = pathlib.Path(__file__).resolve().parent.parent / 'scripts' / 'env.sh'
+    env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+    env['TMPDIR'] = str(tmp_path)
+    result = subprocess.run(
+        ['bash', '-c', f'source {env_sh}; echo "err-line" >&2; echo "id=$ROS_DOMAIN_ID"'],
+        capture_output=True, text=True, env=env, timeout=30)
+    assert 'err-line' in result.stderr
+    domain = int(result.stdout.strip().split('=')[1])
+    assert 1 <= domain <= 100
+    assert (tmp_path / 'rlv-ros-domains' / f'{domain}.lock').exists()
