@@ -60,6 +60,7 @@ import math
 import numpy as np
 
 from rlv_common.core.params import ParamFileError, require_number
+from rlv_common.core.vectors import floats3 as _floats3
 
 from .compared import PlainSurface
 from .sliding import FastTerminalSurface, implicit_sn, sn_scalar
@@ -117,20 +118,8 @@ def as_vector3(value, name):
 
 
 def floats3(value, name):
-    """Three finite Python floats from a length-3 sequence (cheap check of the hot path)."""
-    try:
-        if type(value) is np.ndarray and value.shape == (3,):
-            x, y, z = value.tolist()      # 2x faster than unpacking numpy scalars
-        else:
-            x, y, z = value
-        x, y, z = float(x), float(y), float(z)
-    except (TypeError, ValueError):
-        raise ControllerInputError(
-            f'{name} must have shape (3,), got shape {np.shape(value)}') from None
-    # x - x is 0.0 for every finite float and NaN for inf and NaN.
-    if x - x != 0.0 or y - y != 0.0 or z - z != 0.0:
-        raise ControllerInputError(f'{name} must be finite, got {value!r}')
-    return x, y, z
+    """Three finite floats from a length-3 sequence, or :class:`ControllerInputError`."""
+    return _floats3(value, name, ControllerInputError)
 
 
 def check_dt(dt):

@@ -27,6 +27,8 @@ import math
 
 import numpy as np
 
+from rlv_common.core.vectors import floats3 as _floats3
+
 
 class ObserverInputError(ValueError):
     """An observer input with the wrong shape or a non-finite value."""
@@ -169,18 +171,6 @@ class ExtendedStateObserver:
 
 
 def floats3(value, name):
-    """Three finite Python floats from a length-3 sequence, or :class:`ObserverInputError`."""
-    try:
-        if type(value) is np.ndarray and value.shape == (3,):
-            x, y, z = value.tolist()      # 2x faster than unpacking numpy scalars
-        else:
-            x, y, z = value
-        x, y, z = float(x), float(y), float(z)
-    except (TypeError, ValueError):
-        raise ObserverInputError(
-            f'{name} must have shape (3,), got shape {np.shape(value)}') from None
-    # x - x is 0.0 for every finite float and NaN for inf and NaN.
-    if x - x != 0.0 or y - y != 0.0 or z - z != 0.0:
-        raise ObserverInputError(f'{name} must be finite, got {value!r}')
-    return x, y, z
+    """Three finite floats from a length-3 sequence, or :class:`ObserverInputError`."""
+    return _floats3(value, name, ObserverInputError)
 
