@@ -35,7 +35,8 @@ EXIT_NON_FINITE = 4
 
 SPIN_TIMEOUT = 0.5  # s: re-checks rclpy.ok() (shutdown also wakes the executor at once)
 # s: the most a finishing node waits for its last messages' acks. It returns as soon as every
-# subscriber acknowledged; a sample lost on the way (e.g. a shared-memory queue overflow in a
+# subscriber acknowledged (measured: ~2.8 s, the readers ack the last samples on the writer's
+# next heartbeat; the former 2 s limit therefore always expired unconfirmed); a sample lost on the way (e.g. a shared-memory queue overflow in a
 # burst) is repaired only after the writer's next heartbeat (Fast DDS: every 3 s), so this must
 # exceed that period, and stay below the monitor's 10 s stall timeout. At 2 s a 2 s flight that
 # finished in 0.4 s wall took an unrepaired truth sample with it (monitor stalled at step 147).
