@@ -3,6 +3,8 @@
 # `pip freeze` cannot be used: the ROS wheels register inner egg-info names (rclpy, std_msgs,
 # ...) that do not exist on PyPI. Only real PyPI distributions (.dist-info) are pinned.
 set -euo pipefail
+# Runs no ROS node, but keeps the project rule: DDS on loopback only, in every script.
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 here=$(cd "$(dirname "$0")/.." && pwd)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
