@@ -28,8 +28,8 @@ from rlv_bringup.core import timeseries as tsc
 from rlv_common import cdr
 from rlv_common import conversions as conv
 from rlv_common import topics
-from rlv_common.core.timebase import dt_to_ns, NS_PER_S
-from rlv_common.lockstep import LOCKSTEP, MODES, Watchdog
+from rlv_common.core.timebase import NS_PER_S
+from rlv_common.lockstep import LOCKSTEP, Watchdog
 from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
 from rlv_common.node_main import ParameterValueError
 from rlv_common.qos import DATA_QOS, LAGGING_QOS
@@ -63,15 +63,7 @@ class MonitorNode(GraphNode):
 
     def __init__(self, node_name=topics.MONITOR, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.dt = self.declare_number('dt', 0.01, 'flight-software step [s]', positive=True)
-        try:
-            self.dt_ns = dt_to_ns(self.dt)
-        except ValueError as err:
-            raise ParameterValueError(f'{self.get_name()}: parameter dt: {err}') from None
-        self.mode = self.declare_choice('mode', LOCKSTEP, MODES, 'time mode')
-        duration = self.declare_number('duration', 500.0, 'simulated flight time [s]',
-                                       positive=True)
-        self.steps = int(round(duration / self.dt))
+        self.declare_time_base()
         self.output = self.declare('output', '', 'write the rows here (.npy)')
         self.progress_period = self.declare_number(
             'progress_period', 2.0, 'wall seconds between progress lines', positive=True)

@@ -27,6 +27,9 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 from rcl_interfaces.msg import ParameterDescriptor
 
+from rlv_common.core.timebase import dt_to_ns
+from rlv_common.lockstep import LOCKSTEP, MODES
+
 EXIT_OK = 0
 EXIT_FAULT = 1
 EXIT_BAD_PARAMETER = 2
@@ -103,6 +106,22 @@ class GraphNode(Node):
                 f'{self.get_name()}: parameter {name} must be one of {list(choices)}, '
                 f'got {value!r}')
         return value
+
+    def declare_time_base(self):
+        """Declare the graph's shared time keys: ``dt``, ``mode`` and ``duration``.
+
+        Sets ``self.dt`` [s], ``self.dt_ns`` (integer stamp step), ``self.mode`` and
+        ``self.steps`` (the flight's number of steps).
+        """
+        self.dt = self.declare_number('dt', 0.01, 'flight-software step [s]', positive=True)
+        try:
+            self.dt_ns = dt_to_ns(self.dt)
+        except ValueError as err:
+            raise ParameterValueError(f'{self.get_name()}: parameter dt: {err}') from None
+        self.mode = self.declare_choice('mode', LOCKSTEP, MODES, 'time mode')
+        duration = self.declare_number('duration', 500.0, 'simulated flight time [s]',
+                                       positive=True)
+        self.steps = int(round(duration / self.dt))
 
     def parameter_overrides_under(self, prefix):
         """``{name: value}`` of every parameter given for this node that starts with prefix."""

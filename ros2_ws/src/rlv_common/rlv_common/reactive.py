@@ -23,8 +23,8 @@ from geometry_msgs.msg import Vector3Stamped
 
 from rlv_common import cdr
 from rlv_common import conversions as conv
-from rlv_common.core.timebase import dt_to_ns, NS_PER_S
-from rlv_common.lockstep import LOCKSTEP, LockstepFault, MODES, StepSynchronizer, Watchdog
+from rlv_common.core.timebase import NS_PER_S
+from rlv_common.lockstep import LOCKSTEP, LockstepFault, StepSynchronizer, Watchdog
 from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode
 from rlv_common.node_main import ParameterValueError
 from rlv_common.qos import DATA_QOS
@@ -38,15 +38,7 @@ class ReactiveNode(GraphNode):
 
     def __init__(self, node_name, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.dt = self.declare_number('dt', 0.01, 'flight-software step [s]', positive=True)
-        try:
-            self.dt_ns = dt_to_ns(self.dt)
-        except ValueError as err:
-            raise ParameterValueError(f'{self.get_name()}: parameter dt: {err}') from None
-        self.mode = self.declare_choice('mode', LOCKSTEP, MODES, 'time mode')
-        duration = self.declare_number('duration', 500.0, 'simulated flight time [s]',
-                                       positive=True)
-        self.steps = int(round(duration / self.dt))
+        self.declare_time_base()
         self.stall_timeout = self.declare_number(
             'stall_timeout', 10.0, 'wall time without a complete step before the node ends '
             'with an error naming the missing topics [s]', positive=True)

@@ -27,7 +27,6 @@ from rosgraph_msgs.msg import Clock
 from rlv_common import cdr
 from rlv_common import conversions as conv
 from rlv_common import topics
-from rlv_common.core.timebase import dt_to_ns
 from rlv_common.lockstep import check_mode, LOCKSTEP, Watchdog
 from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
 from rlv_common.node_main import ParameterValueError
@@ -93,17 +92,8 @@ class PlantNode(GraphNode):
 
     # -- set-up -----------------------------------------------------------------------------
     def _declare_graph_parameters(self):
-        self.dt = self.declare_number('dt', 0.01, 'flight-software step [s]', positive=True)
-        try:
-            self.dt_ns = dt_to_ns(self.dt)
-        except ValueError as err:
-            raise ParameterValueError(f'{self.get_name()}: parameter dt: {err}') from None
-        self.mode = self.declare_choice('mode', LOCKSTEP, ('lockstep', 'realtime'),
-                                        'time mode')
+        self.declare_time_base()
         check_mode(self.mode)
-        duration = self.declare_number('duration', 500.0, 'simulated flight time [s]',
-                                       positive=True)
-        self.steps = int(round(duration / self.dt))
         if self.steps < 1:
             raise ParameterValueError(f'{self.get_name()}: parameter duration must be >= dt')
         self.startup_timeout = self.declare_number(
