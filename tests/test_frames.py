@@ -1,4 +1,4 @@
-"""Frames, quaternions, Euler and aerodynamic angles (rlv_dynamics.core.frames).
+"""Frames, quaternions, Euler and aerodynamic angles (rlv_common.core.frames).
 
 Validates the round trips (quaternion <-> DCM, Euler <-> DCM, aero angles <-> v_B), the
 conventions of docs/architecture.md (Euler order pitch-yaw-roll, roll kinematics = third row
@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 from rlv_common.core.com_model import attitude_kinematics_matrix
-from rlv_dynamics.core import frames
+from rlv_common.core import frames
 
 DEG = math.pi / 180.0
 ROUND_OFF = 1e-12

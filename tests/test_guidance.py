@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 from rlv_common.core.params import ParamFileError
-from rlv_dynamics.core import frames
+from rlv_common.core import frames
 from rlv_dynamics.core.plant import PlantConfig, RLVPlant
 from rlv_guidance.core import trajectory_check
 from rlv_guidance.core.command_filter import CommandFilter

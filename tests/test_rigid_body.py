@@ -52,7 +52,7 @@ def _euler_quaternion_rhs(inertia):
 
 
 def rigid_body_quaternion_rate(q, w):
-    from rlv_dynamics.core.frames import quaternion_derivative
+    from rlv_common.core.frames import quaternion_derivative
     return quaternion_derivative(q, w)
 
 

@@ -10,7 +10,7 @@ from rlv_controller.core.compared import compared_inner_controller, compared_out
 from rlv_controller.core.sliding import sn_gamma
 from rlv_controller.core.super_twisting import (
     ControllerInputError, InnerControllerGains, InnerLoopController, OuterControllerGains,
-    OuterLoopController, SingularKinematicsError, unit_power, UnknownLawError)
+    OuterLoopController, SingularKinematicsError, UnknownLawError)
 
 J0 = (56241.0, 1.0e6, 985392.0)
 EXACT = 1e-12
@@ -84,8 +84,6 @@ def test_inner_law_realises_the_reaching_law_23(law):
 
 
 def test_unit_vector_terms_are_zero_at_s_zero():
-    np.testing.assert_array_equal(unit_power(np.zeros(3), 0.5), np.zeros(3))
-    np.testing.assert_array_equal(unit_power(np.zeros(3), 1.0), np.zeros(3))
     ctrl = OuterLoopController(outer_gains())
     omega_c, rate = ctrl.step(np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 0.01)
     np.testing.assert_array_equal(omega_c, np.zeros(3))

@@ -22,53 +22,18 @@ It is the proposed law (24)/(41) without the integral fast-terminal term of (21)
 same gains k1..k4 and epsilon, the same disturbance compensation, feed-forward, torque limit
 and anti-windup, so that the comparison is fair and un-weakened. ``k`` and ``gamma`` are read
 (same parameter keys) but have no effect. The controllers are
-``super_twisting.OuterLoopController(gains, law='compared')`` etc.; this module provides the
-plain surface they use and two convenience constructors.
+``OuterLoopController(gains, law='compared')`` etc. on ``sliding.PlainSurface``; this module
+provides two convenience constructors.
 """
-import numpy as np
-
-
-class PlainSurface:
-    """Sliding variable ``s = e``: the interface of ``sliding.FastTerminalSurface``, k = 0."""
-
-    k = 0.0
-
-    def __init__(self, dim=3):
-        self.dim = int(dim)
-        self.reset()
-
-    def reset(self):
-        """Nothing to integrate; ``integral`` stays zero (kept for diagnostics symmetry)."""
-        self._values = [0.0] * self.dim
-
-    @property
-    def integral(self):
-        """Always zeros, shape (dim,)."""
-        return np.zeros(self.dim)
-
-    def sn(self, e):
-        """No fast-terminal term: zeros."""
-        return np.zeros(self.dim)
-
-    def value(self, e):
-        """``s = e``."""
-        e = np.asarray(e, dtype=float)
-        if e.shape != (self.dim,):
-            raise ValueError(f'error must have shape ({self.dim},), got {e.shape}')
-        return e.copy()
-
-    def advance(self, e, dt, hold=None):
-        """No state to advance."""
-        return self.integral
+from .inner_law import InnerLoopController
+from .outer_law import OuterLoopController
 
 
 def compared_outer_controller(gains):
     """``OuterLoopController(gains, law='compared')``."""
-    from .super_twisting import OuterLoopController
     return OuterLoopController(gains, law='compared')
 
 
 def compared_inner_controller(gains, inertia_diag=None, torque_limit=None):
     """``InnerLoopController(gains, inertia_diag, torque_limit, law='compared')``."""
-    from .super_twisting import InnerLoopController
     return InnerLoopController(gains, inertia_diag, torque_limit, law='compared')

@@ -7,26 +7,14 @@ roll gamma), ``angular_velocity`` = omega = (wx, wy, wz) in the body frame.
 
 Each call computes the output of step k and advances the controller's integrators to k+1.
 The adapters validate their inputs once (shape 3, finite) and run the controllers' float
-path (``step_floats``); R of eq. (3) is built inline, as
-``rlv_common.core.com_model.attitude_kinematics_matrix`` builds it.
+path (``step_floats``) with R of eq. (3) from ``rlv_common.core.com_model.kinematics_rows``.
 """
-import math
-
 import numpy as np
 
-from .super_twisting import check_dt, ControllerInputError, floats3
+from rlv_common.core.angles import wrap_angle, wrap_pi
+from rlv_common.core.com_model import kinematics_rows
 
-_TWO_PI = 2.0 * math.pi
-
-
-def wrap_angle(angle):
-    """Wrap angles to [-pi, pi) (a roll error near +-180 deg must not jump by 2 pi)."""
-    return np.remainder(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
-
-
-def _wrap(angle):
-    """:func:`wrap_angle` of one float (the same value: Python's % is numpy's remainder)."""
-    return (angle + math.pi) % _TWO_PI - math.pi
+from .inputs import check_dt, ControllerInputError, floats3
 
 
 def outer_control_step(ctrl, attitude, euler_angles, attitude_command, attitude_command_rate,
@@ -58,12 +46,8 @@ def outer_control_step(ctrl, attitude, euler_angles, attitude_command, attitude_
     cmd = floats3(attitude_command, 'attitude_command')
     command_rate = floats3(attitude_command_rate, 'attitude_command_rate')
     d_hat = floats3(disturbance_estimate, 'disturbance_estimate')
-    error = (_wrap(alpha - cmd[0]), _wrap(beta - cmd[1]), _wrap(gamma - cmd[2]))
-    tan_beta, tan_psi = math.tan(beta), math.tan(psi)
-    sin_a, cos_a = math.sin(alpha), math.cos(alpha)
-    # R of eq. (3), row by row (com_model.attitude_kinematics_matrix).
-    r_rows = (-tan_beta * cos_a, tan_beta * sin_a, 1.0, sin_a, cos_a, 0.0,
-              1.0, tan_psi * math.sin(gamma), tan_psi * math.cos(gamma))
+    error = (wrap_pi(alpha - cmd[0]), wrap_pi(beta - cmd[1]), wrap_pi(gamma - cmd[2]))
+    r_rows = kinematics_rows(alpha, beta, gamma, psi)
     omega_c, rate = ctrl.step_floats(error, command_rate, r_rows, d_hat, check_dt(dt))
     return np.array(omega_c), np.array(rate)
 

@@ -14,7 +14,9 @@ Sec. IV-A of Mu et al. (2019):
 
 The boundary layer ``epsilon`` replaces sign(e) by a linear ramp near 0 (the paper's chattering
 remedy). The integral is advanced by forward Euler, ``I_{k+1} = I_k + dt sn^gamma(e_k)``, and
-may be frozen per axis by the caller (anti-windup, see super_twisting.py).
+may be frozen per axis by the caller (anti-windup, see loop_base.py).
+
+:class:`PlainSurface` is ``s = e``, the surface of the compared law (compared.py).
 
 :func:`implicit_sn` solves the implicit (backward-Euler) equation of the error dynamics on the
 surface, ``y + c sn^gamma(y) = b`` (docs/controllers.md, "discretisation").
@@ -202,4 +204,38 @@ class FastTerminalSurface:
         if hold is not None:
             increment = np.where(hold, 0.0, increment)
         self.integral = self.integral + increment
+        return self.integral
+
+
+class PlainSurface:
+    """Sliding variable ``s = e``: the interface of ``sliding.FastTerminalSurface``, k = 0."""
+
+    k = 0.0
+
+    def __init__(self, dim=3):
+        self.dim = int(dim)
+        self.reset()
+
+    def reset(self):
+        """Nothing to integrate; ``integral`` stays zero (kept for diagnostics symmetry)."""
+        self._values = [0.0] * self.dim
+
+    @property
+    def integral(self):
+        """Always zeros, shape (dim,)."""
+        return np.zeros(self.dim)
+
+    def sn(self, e):
+        """No fast-terminal term: zeros."""
+        return np.zeros(self.dim)
+
+    def value(self, e):
+        """``s = e``."""
+        e = np.asarray(e, dtype=float)
+        if e.shape != (self.dim,):
+            raise SlidingInputError(f'error must have shape ({self.dim},), got {e.shape}')
+        return e.copy()
+
+    def advance(self, e, dt, hold=None):
+        """No state to advance."""
         return self.integral

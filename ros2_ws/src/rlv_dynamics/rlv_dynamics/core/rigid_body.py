@@ -14,7 +14,7 @@
 """
 import math
 
-from rlv_dynamics.core.frames import dcm_from_quaternion, mat_vec
+from rlv_common.core.frames import dcm_from_quaternion, mat_vec
 
 
 def gravity_acceleration(position_l, mu, earth_radius):

@@ -8,7 +8,7 @@ At step k the raw command is
 * ``beta_raw = beta_d`` (0 by default),
 * ``gamma_raw``: the Euler roll (pitch-yaw-roll order of docs/architecture.md) of the
   attitude that has ``alpha_raw``, ``beta_raw`` and the bank ``bank_schedule(t_k)`` for the
-  current velocity direction and local vertical (``rlv_dynamics.core.frames``), unwrapped to
+  current velocity direction and local vertical (``rlv_common.core.frames``), unwrapped to
   the 2*pi-branch nearest the previous roll (the first one nearest ``roll_reference``,
   180 deg, the paper's initial roll), so gamma_d is continuous across +-180 deg.
 
@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 from rlv_common.core.params import ParamFileError
-from rlv_dynamics.core import frames
+from rlv_common.core import frames
 
 from rlv_guidance.core.command_filter import CommandFilter
 from rlv_guidance.core.profile import (alpha_schedule, bank_schedule, DEFAULT_ALPHA_DEG,

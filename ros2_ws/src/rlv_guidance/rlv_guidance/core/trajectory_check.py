@@ -13,7 +13,7 @@ import dataclasses
 import math
 
 import numpy as np
-from rlv_dynamics.core import frames
+from rlv_common.core import frames
 from rlv_dynamics.core.plant import PlantConfig, RLVPlant
 
 from rlv_guidance.core.guidance import Guidance, GuidanceConfig

@@ -10,28 +10,14 @@ All vector arguments are float64 arrays of shape (3,) in SI units and radians:
 roll gamma), ``angular_velocity`` = omega = (wx, wy, wz) in the body frame.
 
 The adapters validate their inputs once (shape 3, finite) and compute R omega and the
-gyroscopic term on plain floats (the values of ``rlv_common.core.com_model``), then call the
+known inner-loop rate on plain floats (``rlv_common.core.com_model``), then call the
 observer's ``update`` (which takes the float path for dim 3).
 """
-import math
-
-import numpy as np
-
-from rlv_common.core.com_model import attitude_kinematics_matrix
+from rlv_common.core.angles import wrap_angle, wrap_pi
+from rlv_common.core.com_model import (attitude_kinematics_matrix, inner_known_rate,
+                                       kinematics_times)
 
 from .eso import as_vector, floats3
-
-_TWO_PI = 2.0 * math.pi
-
-
-def _wrap(angle):
-    """:func:`wrap_angle` of one float (Python's % is numpy's remainder)."""
-    return (angle + math.pi) % _TWO_PI - math.pi
-
-
-def wrap_angle(angle):
-    """Wrap angles to [-pi, pi) (roll errors near +-180 deg must not jump by 2 pi)."""
-    return np.remainder(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
 
 
 def attitude_error(attitude, attitude_command):
@@ -83,14 +69,9 @@ def outer_observer_update(obs, attitude, angular_velocity, euler_angles, attitud
     psi = floats3(euler_angles, 'euler_angles')[1]
     cmd = floats3(attitude_command, 'attitude_command')
     rate = floats3(attitude_command_rate, 'attitude_command_rate')
-    z_measured = (_wrap(alpha - cmd[0]), _wrap(beta - cmd[1]), _wrap(gamma - cmd[2]))
-    tan_beta, tan_psi = math.tan(beta), math.tan(psi)
-    sin_a, cos_a = math.sin(alpha), math.cos(alpha)
-    # R omega - dOmega_d/dt, R of eq. (3) row by row (com_model.attitude_kinematics_matrix).
-    model_rate = ((-tan_beta * cos_a) * w0 + (tan_beta * sin_a) * w1 + w2 - rate[0],
-                  sin_a * w0 + cos_a * w1 - rate[1],
-                  w0 + (tan_psi * math.sin(gamma)) * w1 + (tan_psi * math.cos(gamma)) * w2
-                  - rate[2])
+    z_measured = (wrap_pi(alpha - cmd[0]), wrap_pi(beta - cmd[1]), wrap_pi(gamma - cmd[2]))
+    r0, r1, r2 = kinematics_times(alpha, beta, gamma, psi, w0, w1, w2)
+    model_rate = (r0 - rate[0], r1 - rate[1], r2 - rate[2])
     return obs.update(z_measured, model_rate, dt)
 
 
@@ -128,9 +109,7 @@ def inner_observer_update(obs, angular_velocity, rate_command, rate_command_rate
     j0, j1, j2 = floats3(inertia_diag, 'inertia_diag')
     if not (j0 > 0.0 and j1 > 0.0 and j2 > 0.0):
         raise ValueError(f'inertia_diag must be > 0, got {inertia_diag!r}')
-    h0, h1, h2 = j0 * w0, j1 * w1, j2 * w2
-    # J0^-1 Phi J0 omega + J0^-1 M - d omega_c/dt (com_model.inner_model_rate; Phi v = v x w).
-    model_rate = ((w2 * h1 - w1 * h2) / j0 + m0 / j0 - r0,
-                  (w0 * h2 - w2 * h0) / j1 + m1 / j1 - r1,
-                  (w1 * h0 - w0 * h1) / j2 + m2 / j2 - r2)
+    # J0^-1 Phi J0 omega + J0^-1 M - d omega_c/dt.
+    k0, k1, k2 = inner_known_rate(j0, j1, j2, w0, w1, w2, m0, m1, m2)
+    model_rate = (k0 - r0, k1 - r1, k2 - r2)
     return obs.update((w0 - c0, w1 - c1, w2 - c2), model_rate, dt)

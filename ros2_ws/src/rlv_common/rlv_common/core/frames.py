@@ -2,7 +2,7 @@
 
 Executive summary
 -----------------
-Plain-``math`` geometry shared by the truth model and the guidance. All matrices are nested
+Plain-``math`` geometry shared by the truth model, the guidance and the analysis tools. All matrices are nested
 tuples ``((r00, r01, r02), (r10, ...), ...)`` so that the plant's derivative runs without
 NumPy call overhead; every public function also accepts NumPy arrays.
 
@@ -31,7 +31,7 @@ along the launch plane.
 """
 import math
 
-TWO_PI = 2.0 * math.pi
+from rlv_common.core.angles import unwrap_near
 
 
 def rot_x(angle):
@@ -85,6 +85,18 @@ def dot(a, b):
 def norm(v):
     """Euclidean norm of a 3-vector."""
     return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+
+
+def clamp_unit(x):
+    """``x`` limited to [-1, 1] (the argument of asin after rounding); NaN stays NaN."""
+    return 1.0 if x > 1.0 else -1.0 if x < -1.0 else x
+
+
+def transpose_times(a, v):
+    """``a^T @ v`` for a 3x3 matrix and a 3-vector (e.g. ``v_B = C_LB^T v_L``)."""
+    return (a[0][0] * v[0] + a[1][0] * v[1] + a[2][0] * v[2],
+            a[0][1] * v[0] + a[1][1] * v[1] + a[2][1] * v[2],
+            a[0][2] * v[0] + a[1][2] * v[1] + a[2][2] * v[2])
 
 
 def unit(v, name='vector'):
@@ -159,7 +171,7 @@ def euler_from_dcm_bl(c_bl):
     ``psi`` is in [-pi/2, pi/2]; ``phi`` and ``gamma`` in (-pi, pi].
     """
     sin_psi = -c_bl[0][2]
-    psi = math.asin(max(-1.0, min(1.0, sin_psi)))
+    psi = math.asin(clamp_unit(sin_psi))
     phi = math.atan2(c_bl[0][1], c_bl[0][0])
     gamma = math.atan2(c_bl[1][2], c_bl[2][2])
     return phi, psi, gamma
@@ -170,14 +182,22 @@ def euler_from_quaternion(q_lb):
     return euler_from_dcm_bl(transpose(dcm_from_quaternion(q_lb)))
 
 
+def euler_roll_rate(c_lb, omega_b):
+    """d(gamma)/dt of the Euler roll ``gamma = atan2(C_BL[1][2], C_BL[2][2])``.
+
+    ``dC_BL/dt = -[omega x] C_BL``, so the third column of dC_BL/dt is
+    ``-omega x (C_BL[0][2], C_BL[1][2], C_BL[2][2])`` (the third row of ``C_LB``).
+    """
+    wx, wy, wz = omega_b
+    b02, b12, b22 = c_lb[2]
+    d12 = -(wz * b02 - wx * b22)
+    d22 = -(wx * b12 - wy * b02)
+    return (b22 * d12 - b12 * d22) / (b12 * b12 + b22 * b22)
+
+
 def quaternion_from_euler(phi, psi, gamma):
     """``q_LB`` of the Euler angles (pitch, yaw, roll) [rad]."""
     return quaternion_from_dcm(transpose(dcm_bl_from_euler(phi, psi, gamma)))
-
-
-def unwrap_near(angle, reference):
-    """The 2*pi-equivalent of ``angle`` nearest to ``reference`` [rad] (continuous angles)."""
-    return angle + TWO_PI * round((reference - angle) / TWO_PI)
 
 
 # --------------------------------------------------------------------------- aero angles
@@ -189,9 +209,30 @@ def aero_angles(v_b):
     speed = norm(v_b)
     if not speed > 0.0:
         raise ValueError(f'velocity_B must be non-zero to define alpha and beta, got {v_b!r}')
-    alpha = math.atan2(-v_b[1], v_b[0])
-    beta = math.asin(max(-1.0, min(1.0, v_b[2] / speed)))
+    alpha, beta = alpha_beta(v_b, speed)
     return alpha, beta, speed
+
+
+def alpha_beta(v_b, speed):
+    """``(alpha, beta)`` [rad] of ``v_B`` whose norm ``speed`` > 0 the caller already has."""
+    return math.atan2(-v_b[1], v_b[0]), math.asin(clamp_unit(v_b[2] / speed))
+
+
+def aero_angle_rates(v_b, dv_b):
+    """``(dalpha/dt, dbeta/dt)`` from ``v_B`` and ``dv_B/dt``.
+
+    ``alpha = atan2(w, u)`` with ``u = v_Bx``, ``w = -v_By``; ``beta = asin(v_Bz / V)``.
+    """
+    ub, vb, wb = v_b
+    dub, dvb, dwb = dv_b
+    u, w = ub, -vb
+    d_alpha = (-u * dvb - w * dub) / (u * u + w * w)
+    speed2 = ub * ub + vb * vb + wb * wb
+    speed = math.sqrt(speed2)
+    d_speed = (ub * dub + vb * dvb + wb * dwb) / speed
+    cos_beta = math.sqrt(max(0.0, 1.0 - wb * wb / speed2))
+    d_beta = (dwb / speed - wb * d_speed / speed2) / cos_beta
+    return d_alpha, d_beta
 
 
 def velocity_body_from_aero(speed, alpha, beta):
@@ -208,7 +249,12 @@ def dcm_bw(alpha, beta):
 # --------------------------------------------------------------------------- local frames
 def local_up(position_l, earth_radius):
     """Unit local vertical at ``position_L`` (from the Earth's centre ``(0, -R_E, 0)``)."""
-    return unit((position_l[0], position_l[1] + earth_radius, position_l[2]), 'position_L')
+    return unit(geocentric(position_l, earth_radius), 'position_L')
+
+
+def geocentric(position_l, earth_radius):
+    """Vector from the Earth's centre ``(0, -R_E, 0)`` to ``position_L``, in L [m]."""
+    return (position_l[0], position_l[1] + earth_radius, position_l[2])
 
 
 def local_horizontal_axes(position_l, earth_radius):
@@ -217,7 +263,11 @@ def local_horizontal_axes(position_l, earth_radius):
     ``x_h`` is the launch x axis projected on the local horizontal plane, so at the launch
     point the local frame is L itself. Heading is measured in this frame.
     """
-    up = local_up(position_l, earth_radius)
+    return horizontal_axes_about(local_up(position_l, earth_radius))
+
+
+def horizontal_axes_about(up):
+    """:func:`local_horizontal_axes` for a given unit local vertical ``up``."""
     ex = (1.0 - up[0] * up[0], -up[0] * up[1], -up[0] * up[2])
     x_h = unit(ex, 'horizontal projection of the launch x axis')
     return x_h, up, cross(x_h, up)
@@ -226,8 +276,7 @@ def local_horizontal_axes(position_l, earth_radius):
 def flight_path_angle(velocity_l, position_l, earth_radius):
     """Flight-path angle theta [rad]: elevation of the velocity above the local horizontal."""
     up = local_up(position_l, earth_radius)
-    speed = norm(velocity_l)
-    return math.asin(max(-1.0, min(1.0, dot(velocity_l, up) / speed)))
+    return math.asin(clamp_unit(dot(velocity_l, up) / norm(velocity_l)))
 
 
 def heading_angle(velocity_l, position_l, earth_radius):
@@ -237,6 +286,11 @@ def heading_angle(velocity_l, position_l, earth_radius):
     flying back along the launch direction, towards the launch site.
     """
     x_h, _, z_h = local_horizontal_axes(position_l, earth_radius)
+    return heading_in(velocity_l, x_h, z_h)
+
+
+def heading_in(velocity_l, x_h, z_h):
+    """:func:`heading_angle` from the local horizontal axes ``x_h``, ``z_h``."""
     return math.atan2(-dot(velocity_l, z_h), dot(velocity_l, x_h))
 
 
@@ -244,7 +298,14 @@ def velocity_frame_axes(velocity_l, position_l, earth_radius):
     """Unbanked wind axes in L: ``(x = v/|v|, y = up perpendicular to v, z = x cross y)``."""
     x_v = unit(velocity_l, 'velocity_L')
     up = local_up(position_l, earth_radius)
-    along = dot(up, x_v)
+    return velocity_axes_about(x_v, up, dot(up, x_v))
+
+
+def velocity_axes_about(x_v, up, along):
+    """Unbanked wind axes from the velocity direction ``x_v``, ``up`` and ``along = up . x_v``.
+
+    ``y_v`` is ``up`` without its component along the velocity, normalised.
+    """
     y_v = unit((up[0] - along * x_v[0], up[1] - along * x_v[1], up[2] - along * x_v[2]),
                'local vertical perpendicular to the velocity (vertical flight)')
     return x_v, y_v, cross(x_v, y_v)
@@ -252,9 +313,20 @@ def velocity_frame_axes(velocity_l, position_l, earth_radius):
 
 def bank_angle(c_lb, alpha, beta, velocity_l, position_l, earth_radius):
     """Velocity bank angle gamma_v [rad] of the wind y axis (lift) about the velocity."""
-    x_v, y_v, z_v = velocity_frame_axes(velocity_l, position_l, earth_radius)
-    lift_b = (math.sin(alpha), math.cos(alpha), 0.0)
-    lift_l = mat_vec(c_lb, lift_b)
+    _, y_v, z_v = velocity_frame_axes(velocity_l, position_l, earth_radius)
+    return bank_about(c_lb, alpha, y_v, z_v)
+
+
+def lift_axis(c_lb, alpha):
+    """The lift direction, body ``[sin a, cos a, 0]`` (W's y axis), in L."""
+    sa, ca = math.sin(alpha), math.cos(alpha)
+    return (c_lb[0][0] * sa + c_lb[0][1] * ca, c_lb[1][0] * sa + c_lb[1][1] * ca,
+            c_lb[2][0] * sa + c_lb[2][1] * ca)
+
+
+def bank_about(c_lb, alpha, y_v, z_v):
+    """:func:`bank_angle` from the unbanked wind axes ``y_v``, ``z_v``."""
+    lift_l = lift_axis(c_lb, alpha)
     return math.atan2(dot(lift_l, z_v), dot(lift_l, y_v))
 
 
@@ -300,7 +372,7 @@ def attitude_from_aero_roll(alpha, beta, gamma, velocity_l):
             f'no attitude with alpha={alpha!r}, beta={beta!r}, roll={gamma!r} rad '
             f'for the velocity direction {u!r}')
     delta = math.atan2(u[1], u[0])
-    root = math.asin(max(-1.0, min(1.0, w[1] / rho)))
+    root = math.asin(clamp_unit(w[1] / rho))
     best = None
     for delta_minus_phi in (root, math.pi - root):
         phi = delta - delta_minus_phi

@@ -1,0 +1,50 @@
+"""Errors and the cheap input checks of the controllers' per-step path."""
+import math
+
+from rlv_common.core.vectors import floats3 as _floats3
+
+LAWS = ('proposed', 'compared')
+DISCRETIZATIONS = ('implicit', 'explicit')
+
+
+class ControllerInputError(ValueError):
+    """A controller input with the wrong shape, a non-finite value or a bad parameter."""
+
+
+class UnknownLawError(ControllerInputError):
+    """A control law name other than 'proposed' or 'compared'."""
+
+
+class SingularKinematicsError(ControllerInputError):
+    """The attitude kinematics matrix R of eq. (3) cannot be inverted."""
+
+
+def check_law(law):
+    """Return ``law`` if it is one of :data:`LAWS`, else raise :class:`UnknownLawError`."""
+    if law not in LAWS:
+        raise UnknownLawError(f'unknown control law {law!r}; expected one of {LAWS}')
+    return law
+
+
+def check_discretization(name):
+    """Return ``name`` if it is one of :data:`DISCRETIZATIONS`, else raise."""
+    if name not in DISCRETIZATIONS:
+        raise ControllerInputError(
+            f'unknown discretization {name!r}; expected one of {DISCRETIZATIONS}')
+    return name
+
+
+def floats3(value, name):
+    """Three finite floats from a length-3 sequence, or :class:`ControllerInputError`."""
+    return _floats3(value, name, ControllerInputError)
+
+
+def check_dt(dt):
+    """A finite step > 0 [s] as a float, or :class:`ControllerInputError`."""
+    try:
+        valid = not isinstance(dt, bool) and 0.0 < dt < math.inf
+    except TypeError:
+        valid = False
+    if not valid:
+        raise ControllerInputError(f'dt must be a finite step > 0 s, got {dt!r}')
+    return float(dt)
