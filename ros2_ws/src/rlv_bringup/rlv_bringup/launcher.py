@@ -53,7 +53,7 @@ RECORDER_MODULE = 'rlv_recorder.recorder_node'
 RECORDER_READY_TIMEOUT = 30.0  # s
 END_GRACE = {'lockstep': 10.0, 'realtime': 1.5}  # s for the others after the plant's end
 STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
-CLOCK_DECIMATION = 10  # /clock every 10 steps = 10 Hz sim (docs/node-graph.md)
+CLOCK_DECIMATION = topics.CLOCK_DECIMATION
 
 
 def node_specs(observer, mode):

@@ -15,6 +15,9 @@ from rlv_common import topics
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
+from rlv_controller.core import loops as ctrl_loops
+from rlv_controller.core.gains import InnerControllerGains
+from rlv_controller.core.inner_law import InnerLoopController
 
 INPUTS = (topics.ANGULAR_VELOCITY, topics.RATE_COMMAND, topics.RATE_COMMAND_RATE,
           topics.INNER_ESTIMATE)
@@ -27,13 +30,10 @@ class InnerControllerNode(ReactiveNode):
 
     def __init__(self, node_name=topics.INNER_CONTROLLER, **kwargs):
         super().__init__(node_name, **kwargs)
-        from rlv_controller.core import loops as ctrl_loops
-        from rlv_controller.core import super_twisting as st
-        self._loops = ctrl_loops
         flat = declare_core_parameters(self)
         self.controller = build_core(
-            self, lambda block: st.InnerLoopController(st.InnerControllerGains.from_params(
-                block)), flat, 'inner-loop controller')
+            self, lambda block: InnerLoopController(InnerControllerGains.from_params(block)),
+            flat, 'inner-loop controller')
         self._publish_torque = self.vector_publisher(topics.TORQUE_COMMAND)
         self._publish_demand = self.vector_publisher(topics.TORQUE_DEMAND)
         self.setup_inputs([(name, Vector3Stamped) for name in INPUTS],
@@ -41,7 +41,7 @@ class InnerControllerNode(ReactiveNode):
 
     def on_step(self, step, values):
         angular_velocity, rate_command, rate_command_rate, estimate = values
-        torque = self._loops.inner_control_step(
+        torque = ctrl_loops.inner_control_step(
             self.controller, angular_velocity, rate_command, rate_command_rate, estimate,
             self.dt)
         self._publish_torque(step, torque)

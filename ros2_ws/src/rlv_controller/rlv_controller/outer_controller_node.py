@@ -13,6 +13,9 @@ from rlv_common import topics
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
+from rlv_controller.core import loops as ctrl_loops
+from rlv_controller.core.gains import OuterControllerGains
+from rlv_controller.core.outer_law import OuterLoopController
 
 INPUTS = (topics.ATTITUDE, topics.EULER_ANGLES, topics.ATTITUDE_COMMAND,
           topics.ATTITUDE_COMMAND_RATE, topics.OUTER_ESTIMATE)
@@ -24,13 +27,10 @@ class OuterControllerNode(ReactiveNode):
 
     def __init__(self, node_name=topics.OUTER_CONTROLLER, **kwargs):
         super().__init__(node_name, **kwargs)
-        from rlv_controller.core import loops as ctrl_loops
-        from rlv_controller.core import super_twisting as st
-        self._loops = ctrl_loops
         flat = declare_core_parameters(self)
         self.controller = build_core(
-            self, lambda block: st.OuterLoopController(st.OuterControllerGains.from_params(
-                block)), flat, 'outer-loop controller')
+            self, lambda block: OuterLoopController(OuterControllerGains.from_params(block)),
+            flat, 'outer-loop controller')
         self._publish_rate = self.vector_publisher(topics.RATE_COMMAND)
         self._publish_rate_rate = self.vector_publisher(topics.RATE_COMMAND_RATE)
         self.setup_inputs([(name, Vector3Stamped) for name in INPUTS],
@@ -38,7 +38,7 @@ class OuterControllerNode(ReactiveNode):
 
     def on_step(self, step, values):
         attitude, euler_angles, command, command_rate, estimate = values
-        rate_command, rate_command_rate = self._loops.outer_control_step(
+        rate_command, rate_command_rate = ctrl_loops.outer_control_step(
             self.controller, attitude, euler_angles, command, command_rate, estimate, self.dt)
         self._publish_rate(step, rate_command)
         self._publish_rate_rate(step, rate_command_rate)

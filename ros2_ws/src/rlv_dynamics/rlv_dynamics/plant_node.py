@@ -38,9 +38,7 @@ PIPELINE_TOPICS = (topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE,
                    topics.OUTER_ESTIMATE, topics.INNER_ESTIMATE, topics.RATE_COMMAND,
                    topics.RATE_COMMAND_RATE, topics.TORQUE_COMMAND)
 MAX_LISTED_STEPS = 200
-# /clock every 10 steps = 10 Hz of simulated time (gazebo_ros_clock's default publish rate is
-# 10 Hz, of wall time there); docs/node-graph.md "Simulated time and /clock".
-CLOCK_DECIMATION = 10
+CLOCK_DECIMATION = topics.CLOCK_DECIMATION
 
 
 def flight_condition(out):

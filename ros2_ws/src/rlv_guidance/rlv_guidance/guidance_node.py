@@ -14,6 +14,7 @@ from rlv_common.conversions import LAUNCH_FRAME
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
+from rlv_guidance.core import guidance as guidance_core
 
 
 class GuidanceNode(ReactiveNode):
@@ -21,7 +22,6 @@ class GuidanceNode(ReactiveNode):
 
     def __init__(self, node_name=topics.GUIDANCE, **kwargs):
         super().__init__(node_name, **kwargs)
-        from rlv_guidance.core import guidance as guidance_core
         flat = declare_core_parameters(
             self, getattr(guidance_core, 'PARAMETER_DEFAULTS', None))
         config = build_core(self, guidance_core.GuidanceConfig.from_params, flat, 'guidance')

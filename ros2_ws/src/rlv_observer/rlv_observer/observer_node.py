@@ -24,17 +24,58 @@ from rlv_common.node_main import main as node_main
 from rlv_common.node_main import ParameterValueError
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
+from rlv_observer.core import loops as obs_loops
+from rlv_observer.core.factory import inertia_from_params, make_observer, OBSERVER_KINDS
 
-OBSERVER_KINDS = ('seso', 'steso')
 LOOPS = ('outer', 'inner')
 
-OUTER_INPUTS = (topics.ATTITUDE, topics.ANGULAR_VELOCITY, topics.EULER_ANGLES,
-                topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE)
-INNER_INPUTS = (topics.ANGULAR_VELOCITY, topics.RATE_COMMAND, topics.RATE_COMMAND_RATE,
-                topics.TORQUE_COMMAND)
-# Real time: the values that belong together (the plant state; the controller chain).
-OUTER_TRIGGER = (topics.ATTITUDE, topics.ANGULAR_VELOCITY, topics.EULER_ANGLES)
-INNER_TRIGGER = (topics.RATE_COMMAND, topics.RATE_COMMAND_RATE, topics.TORQUE_COMMAND)
+
+class OuterLoopInputs:
+    """The outer loop's inputs of step k and its update (eqs. 5/42)."""
+
+    input_topics = (topics.ATTITUDE, topics.ANGULAR_VELOCITY, topics.EULER_ANGLES,
+                    topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE)
+    # Real time: the values that belong together (the plant state).
+    trigger = (topics.ATTITUDE, topics.ANGULAR_VELOCITY, topics.EULER_ANGLES)
+    estimate_topic = topics.OUTER_ESTIMATE
+
+    def __init__(self, node, flat):
+        del node, flat  # the outer loop needs no parameter beyond the observer's gains
+
+    def update(self, observer, values, dt):
+        """Advance the observer with the values of step k; the estimate for step k + 1."""
+        attitude, angular_velocity, euler_angles, command, command_rate = values
+        return obs_loops.outer_observer_update(observer, attitude, angular_velocity,
+                                               euler_angles, command, command_rate, dt)
+
+
+class InnerLoopInputs:
+    """The inner loop's inputs of step k and its update (eqs. 15/42); needs J0."""
+
+    input_topics = (topics.ANGULAR_VELOCITY, topics.RATE_COMMAND, topics.RATE_COMMAND_RATE,
+                    topics.TORQUE_COMMAND)
+    # Real time: the controller chain's outputs of one step.
+    trigger = (topics.RATE_COMMAND, topics.RATE_COMMAND_RATE, topics.TORQUE_COMMAND)
+    estimate_topic = topics.INNER_ESTIMATE
+
+    def __init__(self, node, flat):
+        if 'inertia' not in flat:
+            raise ParameterValueError(
+                f'{node.get_name()}: missing parameter inertia (J0 diagonal) for the '
+                'inner-loop observer')
+        self.inertia = build_core(node, inertia_from_params, flat, 'inner observer')
+
+    def update(self, observer, values, dt):
+        """Advance the observer with the values of step k; the estimate for step k + 1."""
+        angular_velocity, rate_command, rate_command_rate, torque = values
+        return obs_loops.inner_observer_update(observer, angular_velocity, rate_command,
+                                               rate_command_rate, torque, self.inertia, dt)
+
+
+LOOP_INPUTS = {'outer': OuterLoopInputs, 'inner': InnerLoopInputs}
+# The topic tuples of each loop, for the documentation checks.
+OUTER_INPUTS, OUTER_TRIGGER = OuterLoopInputs.input_topics, OuterLoopInputs.trigger
+INNER_INPUTS, INNER_TRIGGER = InnerLoopInputs.input_topics, InnerLoopInputs.trigger
 
 
 class ObserverNode(ReactiveNode):
@@ -55,66 +96,22 @@ class ObserverNode(ReactiveNode):
         self.loop = self.declare_choice('loop', default_loop, LOOPS,
                                         'which loop this observer serves')
         self.kind = kind
-        from rlv_observer.core import loops as obs_loops
-        self._loops = obs_loops
         flat = declare_core_parameters(self)
         flat = {key: value for key, value in flat.items()
                 if not key.startswith(tuple(f'{other}.' for other in OBSERVER_KINDS
                                             if other != kind))}
         self.observer = build_core(self, lambda block: make_observer(kind, block), flat,
                                    f'{kind} observer')
-        self._first_published = False
-        if self.loop == 'outer':
-            self._publish = self.vector_publisher(topics.OUTER_ESTIMATE)
-            self.on_step = self._outer_step
-            self.setup_inputs([(name, Vector3Stamped) for name in OUTER_INPUTS],
-                              trigger=OUTER_TRIGGER)
-        else:
-            if 'inertia' not in flat:
-                raise ParameterValueError(
-                    f'{self.get_name()}: missing parameter inertia (J0 diagonal) for the '
-                    'inner-loop observer')
-            self.inertia = build_core(self, _inertia, flat['inertia'], 'inner observer')
-            self._publish = self.vector_publisher(topics.INNER_ESTIMATE)
-            self.on_step = self._inner_step
-            self.setup_inputs([(name, Vector3Stamped) for name in INNER_INPUTS],
-                              trigger=INNER_TRIGGER)
+        self.inputs = LOOP_INPUTS[self.loop](self, flat)
+        self._publish = self.vector_publisher(self.inputs.estimate_topic)
+        self.setup_inputs([(name, Vector3Stamped) for name in self.inputs.input_topics],
+                          trigger=self.inputs.trigger)
 
     def on_first_input(self, step):
         self._publish(step, self.observer.disturbance_estimate)
 
-    def _outer_step(self, step, values):
-        attitude, angular_velocity, euler_angles, command, command_rate = values
-        estimate = self._loops.outer_observer_update(
-            self.observer, attitude, angular_velocity, euler_angles, command, command_rate,
-            self.dt)
-        self._publish(step + 1, estimate)
-
-    def _inner_step(self, step, values):
-        angular_velocity, rate_command, rate_command_rate, torque = values
-        estimate = self._loops.inner_observer_update(
-            self.observer, angular_velocity, rate_command, rate_command_rate, torque,
-            self.inertia, self.dt)
-        self._publish(step + 1, estimate)
-
-
-def make_observer(kind, params):
-    """A 3-dimensional SESO (eqs. 5/15) or STESO (eq. 42) from the node's flat block.
-
-    The same construction as the reference loop's (``rlv_bringup.core.closed_loop``).
-    """
-    from rlv_observer.core import seso, steso
-    if kind == 'seso':
-        return seso.SESO(seso.SESOGains.from_params(params))
-    return steso.STESO(steso.STESOGains.from_params(params))
-
-
-def _inertia(values):
-    import numpy as np
-    inertia = np.asarray(values, dtype=float)
-    if inertia.shape != (3,) or not np.all(np.isfinite(inertia)) or np.any(inertia <= 0.0):
-        raise ValueError(f'parameter inertia must be 3 finite values > 0, got {values!r}')
-    return inertia
+    def on_step(self, step, values):
+        self._publish(step + 1, self.inputs.update(self.observer, values, self.dt))
 
 
 class SESONode(ObserverNode):

@@ -33,11 +33,25 @@ import math
 import time
 
 import numpy as np
+from rlv_common.core.angles import wrap_pi
+from rlv_controller.core import loops as ctrl_loops
+from rlv_controller.core.gains import InnerControllerGains, OuterControllerGains
+from rlv_controller.core.inner_law import InnerLoopController
+from rlv_controller.core.outer_law import OuterLoopController
+from rlv_dynamics.core.plant import PlantConfig, RLVPlant
+from rlv_guidance.core.guidance import Guidance, GuidanceConfig
+from rlv_observer.core import loops as obs_loops
+from rlv_observer.core.factory import inertia_from_params, make_observer
 
 from rlv_bringup.core import timeseries as tsc
 
 DIVERGENCE_BOUND_DEG = 30.0
 PARTS = ('plant', 'guidance', 'observers', 'controllers', 'recording')
+# Row positions (STANDARD_COLUMNS) of alpha and alpha_d; the columns t .. torque (up to the
+# unsaturated demand, which may be non-finite) must stay finite.
+ATTITUDE_INDEX = tsc.STANDARD_COLUMNS.index(tsc.ATTITUDE_COLUMNS[0])
+COMMAND_INDEX = tsc.STANDARD_COLUMNS.index(tsc.COMMAND_COLUMNS[0])
+FINITE_COLUMNS_END = tsc.STANDARD_COLUMNS.index(tsc.TORQUE_DEMAND_COLUMNS[0])
 
 
 class DivergenceError(RuntimeError):
@@ -75,30 +89,16 @@ def check_row(row, bound=None):
     """
     bound = math.radians(DIVERGENCE_BOUND_DEG) if bound is None else bound
     # Per step: one ufunc on the slice, no np.all dispatch (the reference loop's hot path).
-    if not np.isfinite(row[:_FINITE_CHECK_END]).all():
-        bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:_FINITE_CHECK_END])
+    if not np.isfinite(row[:FINITE_COLUMNS_END]).all():
+        bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:FINITE_COLUMNS_END])
                if not math.isfinite(value)]
         raise DivergenceError(f'non-finite {", ".join(bad)} at t = {row[0]:.2f} s')
     for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
-        error = _wrap(row[1 + j] - row[7 + j])
+        error = wrap_pi(row[ATTITUDE_INDEX + j] - row[COMMAND_INDEX + j])
         if abs(error) > bound:
             raise DivergenceError(
                 f'{name} tracking error {math.degrees(error):.2f} deg exceeds '
                 f'{math.degrees(bound):g} deg at t = {row[0]:.2f} s')
-
-
-def _wrap(angle):
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def make_observer(kind, params):
-    """A 3-dimensional SESO (eqs. 5/15) or STESO (eq. 42) from an observer node block."""
-    from rlv_observer.core import seso, steso
-    if kind == 'seso':
-        return seso.SESO(seso.SESOGains.from_params(params))
-    if kind == 'steso':
-        return steso.STESO(steso.STESOGains.from_params(params))
-    raise ValueError(f'unknown observer {kind!r}; expected "seso" or "steso"')
 
 
 def replay_observers(series, spec, kind):
@@ -118,10 +118,9 @@ def replay_observers(series, spec, kind):
     tuple of numpy.ndarray
         ``(df_hat, dd_hat)``, shape (n, 3) each [rad/s, rad/s^2].
     """
-    from rlv_observer.core import loops as obs_loops
     outer = make_observer(kind, spec.params['outer_observer'])
     inner = make_observer(kind, spec.params['inner_observer'])
-    inertia = _inertia(spec.params['inner_observer'])
+    inertia = inertia_from_params(spec.params['inner_observer'])
     dt = float(spec.dt)
     cols = series.columns_array
     attitude, rates = cols(tsc.ATTITUDE_COLUMNS), cols(tsc.RATE_COLUMNS)
@@ -145,35 +144,18 @@ class _Components:
     """The six parts of the loop, built from the per-node parameter blocks of a `RunSpec`."""
 
     def __init__(self, spec):
-        # Imported here so that this module (and the summary/plots) import without them.
-        from rlv_controller.core import loops as ctrl_loops
-        from rlv_controller.core import super_twisting as st
-        from rlv_dynamics.core import plant as plant_mod
-        from rlv_guidance.core import guidance as guidance_mod
-        from rlv_observer.core import loops as obs_loops
-
         params = spec.params
         self.ctrl_loops = ctrl_loops
         self.obs_loops = obs_loops
-        self.plant = plant_mod.RLVPlant(plant_mod.PlantConfig.from_params(params['rlv_plant']))
-        self.guidance = guidance_mod.Guidance(
-            guidance_mod.GuidanceConfig.from_params(params['rlv_guidance']))
+        self.plant = RLVPlant(PlantConfig.from_params(params['rlv_plant']))
+        self.guidance = Guidance(GuidanceConfig.from_params(params['rlv_guidance']))
         self.outer_obs = make_observer(spec.observer, params['outer_observer'])
         self.inner_obs = make_observer(spec.observer, params['inner_observer'])
-        self.outer_ctrl = st.OuterLoopController(
-            st.OuterControllerGains.from_params(params['outer_controller']))
-        self.inner_ctrl = st.InnerLoopController(
-            st.InnerControllerGains.from_params(params['inner_controller']))
-        self.inertia = _inertia(params['inner_observer'])
-
-
-def _inertia(block):
-    if 'inertia' not in block:
-        raise ComponentError('missing parameter inner_observer.inertia (J0 diagonal)')
-    inertia = np.asarray(block['inertia'], dtype=float)
-    if inertia.shape != (3,) or not np.all(inertia > 0.0):
-        raise ComponentError(f'inner_observer.inertia must be 3 values > 0, got {inertia!r}')
-    return inertia
+        self.outer_ctrl = OuterLoopController(
+            OuterControllerGains.from_params(params['outer_controller']))
+        self.inner_ctrl = InnerLoopController(
+            InnerControllerGains.from_params(params['inner_controller']))
+        self.inertia = inertia_from_params(params['inner_observer'])
 
 
 class ClosedLoop:
@@ -333,5 +315,3 @@ class ClosedLoop:
 
 
 _NAN3 = np.full(3, np.nan)
-# Columns that must stay finite (time .. torque); the demand and the rest may be NaN.
-_FINITE_CHECK_END = 1 + 3 * 7

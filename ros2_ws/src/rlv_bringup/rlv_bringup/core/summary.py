@@ -18,6 +18,7 @@ import json
 import math
 
 import numpy as np
+from rlv_common.core.angles import wrap_angle
 
 from rlv_bringup.core import timeseries as tsc
 
@@ -82,11 +83,6 @@ def _signed_peak(array):
             index = np.argmax(np.where(finite, np.abs(column), -np.inf))
             peaks[j] = column[index]
     return peaks
-
-
-def wrap_angle(angle):
-    """Angle difference wrapped to [-pi, pi) [rad], so that a roll near 180 deg is tracked."""
-    return np.mod(np.asarray(angle) + math.pi, 2.0 * math.pi) - math.pi
 
 
 def convergence_time(t, error_norm, band, hold_s=CONVERGENCE_HOLD_S):

@@ -2,9 +2,10 @@
 
 Executive summary
 -----------------
-Plain-``math`` geometry shared by the truth model, the guidance and the analysis tools. All matrices are nested
-tuples ``((r00, r01, r02), (r10, ...), ...)`` so that the plant's derivative runs without
-NumPy call overhead; every public function also accepts NumPy arrays.
+Plain-``math`` geometry shared by the truth model, the guidance and the analysis tools. All
+matrices are nested tuples ``((r00, r01, r02), (r10, ...), ...)`` so that the plant's
+per-step path runs without NumPy call overhead; every public function also accepts NumPy
+arrays.
 
 Conventions (docs/architecture.md, Sec. II of Mu et al. 2019)
 ---------------------------------------------------------------

@@ -49,7 +49,8 @@ class OuterLoopController(SuperTwistingLoop):
         super().__init__(gains, law)
         self._rate_limit = gains.rate_limit
         self._acceleration_limit = gains.acceleration_limit
-        self._limits_active = (gains.rate_limit != NO_LIMIT or gains.acceleration_limit != NO_LIMIT)
+        self._limits_active = (gains.rate_limit != NO_LIMIT
+                               or gains.acceleration_limit != NO_LIMIT)
         self.reset()
 
     def reset(self):

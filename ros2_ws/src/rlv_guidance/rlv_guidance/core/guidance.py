@@ -29,6 +29,7 @@ import math
 import numpy as np
 from rlv_common.core.params import ParamFileError
 from rlv_common.core import frames
+from rlv_common.core.angles import unwrap_near
 
 from rlv_guidance.core.command_filter import CommandFilter
 from rlv_guidance.core.profile import (alpha_schedule, bank_schedule, DEFAULT_ALPHA_DEG,
@@ -195,7 +196,7 @@ class Guidance:
                                             self.config.earth_radius)
         # Roll of C_BL = C_LB^T (frames.euler_from_dcm_bl): atan2(C_BL[1][2], C_BL[2][2]).
         gamma = math.atan2(c_lb[2][1], c_lb[2][2])
-        gamma = frames.unwrap_near(gamma, self._roll_ref)
+        gamma = unwrap_near(gamma, self._roll_ref)
         return (alpha, beta, gamma), bank
 
     def reset(self, mach, position_l, orientation_q_lb, velocity_b):
