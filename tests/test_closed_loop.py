@@ -24,7 +24,6 @@ from rlv_bringup.core import timeseries as tsc
 # 2 deg of the command, the paper's proposed controller reports 1.028 / 0.18 / 0.89 deg.
 TRACKING_BOUND_DEG = 2.0
 SETTLE_S = 10.0
-EXACT = 0.0
 
 
 @pytest.fixture(scope='module')
@@ -91,37 +90,59 @@ def _spec(duration_s=0.5, overrides=None):
                              spec.params_path, params, spec.duration_s, spec.dt)
 
 
+def _r_matrix(attitude, psi):
+    """R of eq. (3), written out here from the paper (not from rlv_common.core.com_model)."""
+    alpha, beta, gamma = attitude
+    return np.array([[-np.tan(beta) * np.cos(alpha), np.tan(beta) * np.sin(alpha), 1.0],
+                     [np.sin(alpha), np.cos(alpha), 0.0],
+                     [1.0, np.tan(psi) * np.sin(gamma), np.tan(psi) * np.cos(gamma)]])
+
+
 def _independent_rows(spec, steps):
-    """The step of docs/architecture.md written out again, from freshly built components."""
-    from rlv_controller.core.loops import inner_control_step, outer_control_step
-    from rlv_observer.core.loops import inner_observer_update, outer_observer_update
-    parts = closed_loop._Components(spec)
-    plant, guidance = parts.plant, parts.guidance
+    """The step of docs/architecture.md written out again, on the cores' own methods.
+
+    No loop adapter, no com_model, no closed_loop component factory: the attitude error is
+    wrapped, R and the gyroscopic term -J0^-1 (omega x J0 omega) of eq. (3) are computed with
+    NumPy here, and the observers and controllers are driven through ``update``/``step``.
+    """
+    from rlv_controller.core.gains import InnerControllerGains, OuterControllerGains
+    from rlv_controller.core.inner_law import InnerLoopController
+    from rlv_controller.core.outer_law import OuterLoopController
+    from rlv_dynamics.core.plant import PlantConfig, RLVPlant
+    from rlv_guidance.core.guidance import Guidance, GuidanceConfig
+    from rlv_observer.core.seso import SESO, SESOGains
+    from rlv_observer.core.steso import STESO, STESOGains
+    params, dt = spec.params, spec.dt
+    observer = {'seso': lambda block: SESO(SESOGains.from_params(block)),
+                'steso': lambda block: STESO(STESOGains.from_params(block))}[spec.observer]
+    plant = RLVPlant(PlantConfig.from_params(params['rlv_plant']))
+    guidance = Guidance(GuidanceConfig.from_params(params['rlv_guidance']))
+    outer_obs = observer(params['outer_observer'])
+    inner_obs = observer(params['inner_observer'])
+    outer_ctrl = OuterLoopController(OuterControllerGains.from_params(params['outer_controller']))
+    inner_ctrl = InnerLoopController(InnerControllerGains.from_params(params['inner_controller']))
+    inertia = np.asarray(params['inner_observer']['inertia'], dtype=float)
     first = plant.outputs()
     guidance.reset(first.mach, first.position_L, first.orientation_q_LB, first.velocity_B)
     rows = []
     for k in range(steps):
         out = plant.outputs()
         omega_d, d_omega_d = guidance.command
-        df_hat = parts.outer_obs.disturbance_estimate
-        dd_hat = parts.inner_obs.disturbance_estimate
-        omega_c, d_omega_c = outer_control_step(parts.outer_ctrl, out.attitude,
-                                                out.euler_angles, omega_d, d_omega_d, df_hat,
-                                                spec.dt)
-        torque = inner_control_step(parts.inner_ctrl, out.angular_velocity, omega_c,
-                                    d_omega_c, dd_hat, spec.dt)
+        df_hat = outer_obs.disturbance_estimate
+        dd_hat = inner_obs.disturbance_estimate
+        error = np.mod(out.attitude - omega_d + np.pi, 2.0 * np.pi) - np.pi
+        r_matrix = _r_matrix(out.attitude, out.euler_angles[1])
+        omega = out.angular_velocity
+        omega_c, d_omega_c = outer_ctrl.step(error, d_omega_d, r_matrix, df_hat, dt)
+        torque = inner_ctrl.step(omega, omega_c, d_omega_c, dd_hat, dt)
         df_true, dd_true = plant.truth_lumped_terms(torque)
-        outer_observer_update(parts.outer_obs, out.attitude, out.angular_velocity,
-                              out.euler_angles, omega_d, d_omega_d, spec.dt)
-        inner_observer_update(parts.inner_obs, out.angular_velocity, omega_c, d_omega_c,
-                              torque, np.asarray(spec.params['inner_observer']['inertia']),
-                              spec.dt)
-        guidance.update(out.mach, out.position_L, out.orientation_q_LB, out.velocity_B,
-                        spec.dt)
-        rows.append(np.concatenate(([k * spec.dt], out.attitude, out.angular_velocity,
-                                    omega_d, omega_c, torque, df_hat, df_true, dd_hat,
-                                    dd_true)))
-        plant.step(torque, spec.dt)
+        outer_obs.update(error, r_matrix @ omega - d_omega_d, dt)
+        gyroscopic = -np.cross(omega, inertia * omega) / inertia
+        inner_obs.update(omega - omega_c, gyroscopic + torque / inertia - d_omega_c, dt)
+        guidance.update(out.mach, out.position_L, out.orientation_q_LB, out.velocity_B, dt)
+        rows.append(np.concatenate(([k * dt], out.attitude, omega, omega_d, omega_c, torque,
+                                    df_hat, df_true, dd_hat, dd_true)))
+        plant.step(torque, dt)
     return np.array(rows)
 
 
@@ -133,7 +154,8 @@ def test_loop_equals_an_independent_implementation_of_the_step():
              + tsc.RATE_COMMAND_COLUMNS + tsc.TORQUE_COLUMNS + tsc.OUTER_ESTIMATE_COLUMNS
              + tsc.OUTER_TRUTH_COLUMNS + tsc.INNER_ESTIMATE_COLUMNS + tsc.INNER_TRUTH_COLUMNS)
     expected = _independent_rows(spec, spec.steps)
-    np.testing.assert_allclose(series.columns_array(names), expected, rtol=0, atol=EXACT)
+    # Rounding only: NumPy's R @ omega and cross product against the adapters' float sums.
+    np.testing.assert_allclose(series.columns_array(names), expected, rtol=1e-9, atol=1e-12)
 
 
 def test_profiled_and_plain_steps_give_identical_rows():

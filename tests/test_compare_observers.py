@@ -8,6 +8,7 @@ Table 2, Table 4 (from the bags, equal to run_sim's own summary from the monitor
 and the figures it links.
 """
 import json
+import math
 import os
 import subprocess
 import sys
@@ -30,6 +31,14 @@ def test_compare_observers_pipeline(tmp_path, ros_domain_id):
         assert scores[loop]['seso_vs_closed_loop_max_abs_diff'] <= 1e-9
         seso, steso = scores[loop]['seso']['whole'], scores[loop]['steso']['whole']
         assert seso['samples'] == steso['samples'] == 200  # truth: steps 0 .. 199
+        for stats in (seso, steso):
+            # The overall RMS over 3 axes is the quadratic mean of the per-axis RMS values,
+            # and never exceeds the largest error.
+            per_axis = stats['per_axis_rms']
+            assert math.isfinite(stats['rms']) and stats['rms'] > 0.0
+            assert stats['rms'] == pytest.approx(
+                math.sqrt(sum(v * v for v in per_axis) / 3.0), rel=1e-12)
+            assert stats['rms'] <= stats['max_abs'] == max(stats['per_axis_max_abs'])
         assert seso['rms'] != steso['rms']
     table4 = json.loads((out / 'table4.json').read_text())
     for scenario in ('proposed', 'compared'):
@@ -39,7 +48,13 @@ def test_compare_observers_pipeline(tmp_path, ros_domain_id):
     report = (out / 'report.md').read_text()
     for heading in ('## Table 2', '## Table 4', '## Open loop', '## Figures'):
         assert heading in report
-    assert '| 1.028 | 0.18 | 0.89 |' in report and '0.1292' in report
+    # The report shows the measured figures of its own JSON files (4 significant digits).
+    table2 = json.loads((out / 'table2.json').read_text())
+    for kind in ('seso', 'steso'):
+        assert f"| {kind.upper()} | {table2[kind]['whole']:.4g} | " in report
+    for scenario in ('proposed', 'compared'):
+        measured = [f'{table4[scenario][axis]:.4g}' for axis in ('alpha', 'beta', 'gamma')]
+        assert f'| {scenario} | ' + ' | '.join(measured) + ' | ' in report
     linked = [line.split('](')[1].rstrip(')') for line in report.splitlines()
               if line.startswith('![')]
     assert len(linked) >= 10

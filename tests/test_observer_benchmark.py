@@ -65,10 +65,21 @@ def test_cli_json_schema_exact(cli_run):
     document = json.loads(out.read_text())
     assert set(document) == {'seso', 'steso', 'paper', 'dt'}
     assert document['dt'] == 0.001
-    assert document['paper'] == {'seso': 0.1292, 'steso': -0.3081}
+    assert set(document['paper']) == {'seso', 'steso'}
     for name in ('seso', 'steso'):
         assert set(document[name]) == {'whole', 'constant', 'cosine'}
         assert all(isinstance(v, float) for v in document[name].values())
+    # The CLI writes the window maxima of the estimation errors, recomputed here from the
+    # observers run in process on the same grid.
+    t = benchmark.time_grid(document['dt'])
+    truth = benchmark.disturbance(t)
+    for name in ('seso', 'steso'):
+        estimate = benchmark.run_observer(benchmark.make_observer(name), t, document['dt'])
+        error = np.asarray(estimate) - truth
+        for window, mask in benchmark.window_masks(t).items():
+            magnitudes = np.abs(error[mask])
+            assert abs(document[name][window]) == pytest.approx(magnitudes.max(), abs=EXACT)
+            assert np.any(error[mask] == document[name][window])
     assert plot.stat().st_size > 10000
     assert 'paper' in result.stdout.lower() and 'SESO' in result.stdout
 

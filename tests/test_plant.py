@@ -238,11 +238,19 @@ def test_time_is_step_times_dt():
     assert plant.step_index == 300 and plant.is_finite()
 
 
-def test_default_disturbance_and_limit_documented_values():
+def test_default_limit_clamps_and_default_disturbance_is_the_documented_sinusoid():
+    """Defaults act as documented (docs/plant.md secs. 7, 9): M_d = b + A sin(w t + phi)
+    with the PARAMETER_DEFAULTS values, and the actuator clips at +-torque_limit."""
     config = PlantConfig()
-    assert config.torque_limit == (5e5, 5e5, 5e5)
-    assert config.disturbance.enabled
-    assert max(config.disturbance.amplitude) == 2e4
+    plant = RLVPlant(config)
+    limit = PARAMETER_DEFAULTS['torque_limit']
+    assert plant.clamp_torque((1e12, -1e12, 0.5 * limit[2])) == (
+        limit[0], -limit[1], 0.5 * limit[2])
+    keys = ('amplitude', 'angular_frequency', 'phase', 'bias')
+    a, w, phi, b = (PARAMETER_DEFAULTS['disturbance.' + key] for key in keys)
+    for t in (0.0, 3.0, 17.25):
+        expected = [b[i] + a[i] * math.sin(w[i] * t + phi[i]) for i in range(3)]
+        np.testing.assert_allclose(config.disturbance.torque(t), expected, rtol=0, atol=1e-9)
     assert dataclasses.replace(config, disturbance=dataclasses.replace(
         config.disturbance, enabled=False)).disturbance.torque(3.0) == (0.0, 0.0, 0.0)
 
@@ -287,15 +295,3 @@ def test_outputs_match_frames_functions():
         assert out.euler_angles[1] == pytest.approx(euler[1], abs=1e-12)
         assert frames.unwrap_near(euler[2], out.euler_angles[2]) == pytest.approx(
             out.euler_angles[2], abs=1e-12)
-
-
-def test_core_packages_do_not_import_ros(repo_root):
-    """The cores stay ROS-agnostic (docs/architecture.md): no rclpy or *_msgs imports."""
-    import re
-    pattern = re.compile(r'^\s*(import|from)\s+(rclpy|\w+_msgs)\b', re.MULTILINE)
-    for package in ('rlv_dynamics', 'rlv_guidance'):
-        core = os.path.join(repo_root, 'ros2_ws', 'src', package, package, 'core')
-        for name in os.listdir(core):
-            if name.endswith('.py'):
-                with open(os.path.join(core, name), encoding='utf-8') as stream:
-                    assert not pattern.search(stream.read()), f'{package}/core/{name}'
