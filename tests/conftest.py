@@ -1,7 +1,10 @@
 """Suite-wide guards: loopback-only DDS and a ROS domain of this test run's own.
 
 Set before any test imports rclpy, so that every node created in-process or in a child
-process (which inherits os.environ) stays on loopback and never sees another run.
+process (which inherits os.environ) stays on loopback and never sees another run: the same
+Fast DDS profile as scripts/env.sh (config/fastdds_loopback.xml, every socket on 127.0.0.1,
+discovery by unicast to 127.0.0.1) with ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT, so
+that rmw_fastrtps does not add its any-address locator (docs/node-graph.md).
 """
 import fcntl
 import itertools
@@ -11,8 +14,17 @@ import tempfile
 
 import pytest
 
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.pop('ROS_STATIC_PEERS', None)
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FASTDDS_PROFILE = os.path.join(REPO_ROOT, 'config', 'fastdds_loopback.xml')
+DISCOVERY_RANGE = 'SYSTEM_DEFAULT'
+if not os.path.isfile(FASTDDS_PROFILE):
+    raise RuntimeError(f'the loopback DDS profile {FASTDDS_PROFILE} is missing')
+os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = FASTDDS_PROFILE   # the name Fast DDS 2.x reads
+os.environ['FASTDDS_DEFAULT_PROFILES_FILE'] = FASTDDS_PROFILE    # the name Fast DDS 3.x reads
+for _name in ('SKIP_DEFAULT_XML_FILE', 'FASTDDS_BUILTIN_TRANSPORTS', 'ROS_STATIC_PEERS',
+              'ROS_LOCALHOST_ONLY'):
+    os.environ.pop(_name, None)
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = DISCOVERY_RANGE
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 os.environ['MPLBACKEND'] = 'Agg'
 os.environ['PYTHONUNBUFFERED'] = '1'
@@ -22,10 +34,62 @@ if 'AMENT_PREFIX_PATH' not in os.environ:
 # Fast DDS supports domain ids 0..101. Every id a test run uses is held with an exclusive
 # flock on /tmp/rlv-ros-domains/<id>.lock for as long as it is in use, so parallel test runs
 # (and scripts) on one machine never share a domain; the run's default id is held for the
-# whole session, and each test that asks for `ros_domain_id` gets one of its own.
+# whole session, and each test that asks for `ros_domain_id` gets one of its own. A lock
+# file is removed by its holder when it is done with it, and lock files nobody holds (a run
+# that was killed) by the next run that looks for a domain; a taker checks that the file it
+# locked is still the one at the path (scripts/env.sh does the same).
 _LOCK_DIR = os.path.join(tempfile.gettempdir(), 'rlv-ros-domains')
 _FIRST_ID, _LAST_ID = 1, 100
 _search_start = itertools.count((os.getpid() * 7) % (_LAST_ID - _FIRST_ID + 1))
+
+
+def _same_file(handle, path):
+    try:
+        held, current = os.fstat(handle.fileno()), os.stat(path)
+    except OSError:
+        return False
+    return (held.st_dev, held.st_ino) == (current.st_dev, current.st_ino)
+
+
+def _try_lock(path, mode='a'):
+    """The open, exclusively locked file at ``path``, or None if another process holds it."""
+    try:
+        handle = open(path, mode)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.close()
+        return None
+    if not _same_file(handle, path):
+        handle.close()
+        return None
+    return handle
+
+
+def sweep_stale_domain_locks(lock_dir=_LOCK_DIR):
+    """Remove the lock files no process holds; returns their names."""
+    removed = []
+    for name in sorted(os.listdir(lock_dir)) if os.path.isdir(lock_dir) else ():
+        if not name.endswith('.lock'):
+            continue
+        path = os.path.join(lock_dir, name)
+        handle = _try_lock(path, 'r')
+        if handle is not None:
+            release_domain(handle)
+            removed.append(name)
+    return removed
+
+
+def release_domain(handle):
+    """Remove the lock file of a held domain, then release it."""
+    try:
+        if _same_file(handle, handle.name):
+            os.unlink(handle.name)
+    except OSError:
+        pass
+    handle.close()
 
 
 def _acquire_domain():
@@ -35,18 +99,20 @@ def _acquire_domain():
     start = next(_search_start)
     for offset in range(span):
         domain = _FIRST_ID + (start + offset) % span
-        handle = open(os.path.join(_LOCK_DIR, f'{domain}.lock'), 'w')
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
-            continue
-        return domain, handle
+        handle = _try_lock(os.path.join(_LOCK_DIR, f'{domain}.lock'))
+        if handle is not None:
+            return domain, handle
     raise RuntimeError(f'no free ROS domain id in {_FIRST_ID}..{_LAST_ID} (all locked)')
 
 
+sweep_stale_domain_locks()
 _SESSION_DOMAIN, _SESSION_LOCK = _acquire_domain()
 os.environ['ROS_DOMAIN_ID'] = str(_SESSION_DOMAIN)
+
+
+def pytest_unconfigure(config):
+    """Give the session's domain back and remove its lock file."""
+    release_domain(_SESSION_LOCK)
 
 
 @pytest.fixture
@@ -54,14 +120,11 @@ def ros_domain_id(monkeypatch):
     """A ROS_DOMAIN_ID held by this test alone on this machine (also exported to children)."""
     domain, handle = _acquire_domain()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', DISCOVERY_RANGE)
     try:
         yield domain
     finally:
-        handle.close()
-
-
-REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        release_domain(handle)
 
 
 @pytest.fixture

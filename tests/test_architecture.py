@@ -48,16 +48,16 @@ def test_core_never_imports_ros(package):
 
 
 def test_every_entry_script_pins_dds_to_loopback():
-    """Each shell entry point goes through env.sh, which sets LOCALHOST discovery."""
+    """Each shell entry point goes through env.sh, which loads the loopback DDS profile."""
     scripts = pathlib.Path(__file__).resolve().parent.parent / 'scripts'
     env = (scripts / 'env.sh').read_text()
-    assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in env
+    assert 'export FASTRTPS_DEFAULT_PROFILES_FILE="$RLV_FASTDDS_PROFILE"' in env
+    assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT' in env
     for script in sorted(scripts.glob('*.sh')):
         if script.name in ('env.sh', 'lock_requirements.sh'):
             continue
-        text = script.read_text()
-        assert 'env.sh' in text or 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in text, script.name
-    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+        assert 'env.sh' in script.read_text(), script.name
+    assert os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'].endswith('config/fastdds_loopback.xml')
 
 
 def test_env_sh_keeps_stderr_and_takes_a_domain(tmp_path):

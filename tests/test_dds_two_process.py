@@ -46,7 +46,7 @@ ECHO_NODE = textwrap.dedent('''
 
 
 def test_environment_is_loopback_only(ros_domain_id):
-    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'].endswith('config/fastdds_loopback.xml')
     assert os.environ['ROS_DOMAIN_ID'] == str(ros_domain_id)
 
 
