@@ -239,7 +239,7 @@ def test_time_is_step_times_dt():
 
 def test_default_disturbance_and_limit_documented_values():
     config = PlantConfig()
-    assert config.torque_limit == (5e5, 5e5, 5e5)
+    assert config.torque_limit == (4e5, 4e5, 4e5)
     assert config.disturbance.enabled
     assert max(config.disturbance.amplitude) == 2e4
     assert dataclasses.replace(config, disturbance=dataclasses.replace(

@@ -409,6 +409,9 @@ def resolve_recording(args, run_dir):
         if not available:
             raise ValueError(f'--record needs the recorder node ({RECORDER_MODULE}), which '
                              'is not installed')
+        if os.path.exists(args.record):
+            raise ValueError(f'--record {args.record}: already exists; name a new directory '
+                             '(a bag is never overwritten)')
         return os.path.abspath(args.record)
     if args.no_record or not available:
         return None

@@ -16,6 +16,8 @@ from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
 
+from rlv_controller.core.parameters import INNER_CONTROLLER_DEFAULTS
+
 INPUTS = (topics.ANGULAR_VELOCITY, topics.RATE_COMMAND, topics.RATE_COMMAND_RATE,
           topics.INNER_ESTIMATE)
 REALTIME_TRIGGER = (topics.RATE_COMMAND, topics.RATE_COMMAND_RATE)
@@ -30,7 +32,7 @@ class InnerControllerNode(ReactiveNode):
         from rlv_controller.core import loops as ctrl_loops
         from rlv_controller.core import super_twisting as st
         self._loops = ctrl_loops
-        flat = declare_core_parameters(self)
+        flat = declare_core_parameters(self, INNER_CONTROLLER_DEFAULTS)
         self.controller = build_core(
             self, lambda block: st.InnerLoopController(st.InnerControllerGains.from_params(
                 block)), flat, 'inner-loop controller')

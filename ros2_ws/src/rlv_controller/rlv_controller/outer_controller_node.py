@@ -14,6 +14,8 @@ from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
 
+from rlv_controller.core.parameters import OUTER_CONTROLLER_DEFAULTS
+
 INPUTS = (topics.ATTITUDE, topics.EULER_ANGLES, topics.ATTITUDE_COMMAND,
           topics.ATTITUDE_COMMAND_RATE, topics.OUTER_ESTIMATE)
 REALTIME_TRIGGER = (topics.ATTITUDE, topics.EULER_ANGLES)
@@ -27,7 +29,7 @@ class OuterControllerNode(ReactiveNode):
         from rlv_controller.core import loops as ctrl_loops
         from rlv_controller.core import super_twisting as st
         self._loops = ctrl_loops
-        flat = declare_core_parameters(self)
+        flat = declare_core_parameters(self, OUTER_CONTROLLER_DEFAULTS)
         self.controller = build_core(
             self, lambda block: st.OuterLoopController(st.OuterControllerGains.from_params(
                 block)), flat, 'outer-loop controller')

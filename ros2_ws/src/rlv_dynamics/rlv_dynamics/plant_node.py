@@ -65,7 +65,7 @@ class PlantNode(GraphNode):
         super().__init__(node_name, **kwargs)
         self._declare_graph_parameters()
         from rlv_dynamics.core import plant as plant_core
-        flat = declare_core_parameters(self, getattr(plant_core, 'PARAMETER_DEFAULTS', None))
+        flat = declare_core_parameters(self, plant_core.PARAMETER_DEFAULTS)
         config = build_core(self, plant_core.PlantConfig.from_params, flat, 'plant model')
         self.plant = build_core(self, plant_core.RLVPlant, config, 'plant model')
         self.k = 0

@@ -22,8 +22,7 @@ class GuidanceNode(ReactiveNode):
     def __init__(self, node_name=topics.GUIDANCE, **kwargs):
         super().__init__(node_name, **kwargs)
         from rlv_guidance.core import guidance as guidance_core
-        flat = declare_core_parameters(
-            self, getattr(guidance_core, 'PARAMETER_DEFAULTS', None))
+        flat = declare_core_parameters(self, guidance_core.PARAMETER_DEFAULTS)
         config = build_core(self, guidance_core.GuidanceConfig.from_params, flat, 'guidance')
         self.guidance = build_core(self, guidance_core.Guidance, config, 'guidance')
         self._publish_command = self.vector_publisher(topics.ATTITUDE_COMMAND, LAUNCH_FRAME)

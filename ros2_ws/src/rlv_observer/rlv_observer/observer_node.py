@@ -25,6 +25,8 @@ from rlv_common.node_main import ParameterValueError
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
 
+from rlv_observer.core.parameters import INNER_OBSERVER_DEFAULTS, OUTER_OBSERVER_DEFAULTS
+
 OBSERVER_KINDS = ('seso', 'steso')
 LOOPS = ('outer', 'inner')
 
@@ -57,7 +59,8 @@ class ObserverNode(ReactiveNode):
         self.kind = kind
         from rlv_observer.core import loops as obs_loops
         self._loops = obs_loops
-        flat = declare_core_parameters(self)
+        flat = declare_core_parameters(
+            self, INNER_OBSERVER_DEFAULTS if self.loop == 'inner' else OUTER_OBSERVER_DEFAULTS)
         flat = {key: value for key, value in flat.items()
                 if not key.startswith(tuple(f'{other}.' for other in OBSERVER_KINDS
                                             if other != kind))}

@@ -21,6 +21,11 @@ gamma = 1.5; ``config/theory.yaml``: the same but 0 < gamma < 1 as eqs. (21), (3
 ``outer_controller`` and ``inner_controller`` blocks, exactly as a node graph would be
 configured, so the nodes and the reference loop see the same parameters.
 
+Every node's keys and defaults are declared by its own package (`node_declarations`); a
+file overrides them, and a key or node block nothing declares is refused with the closest
+declared name (a typo such as ``kl`` for ``k1`` never passes silently). `resolve` also builds
+every core from the merged blocks, so a bad value is refused before anything starts.
+
 The choices behind every value of the files are documented in ``docs/scenarios.md``.
 """
 import copy
@@ -29,7 +34,14 @@ import math
 import os
 import sys
 
+from rlv_bringup.core.closed_loop import make_observer
 from rlv_common.core import params as params_mod
+from rlv_controller.core import parameters as controller_parameters
+from rlv_controller.core import super_twisting
+from rlv_dynamics.core import plant as plant_mod
+from rlv_dynamics.core import vehicle as vehicle_mod
+from rlv_guidance.core import guidance as guidance_mod
+from rlv_observer.core import parameters as observer_parameters
 
 PACKAGE = 'rlv_bringup'
 OBSERVERS = ('seso', 'steso')
@@ -39,6 +51,9 @@ DEFAULT_GAINS = 'paper'
 DEFAULT_DURATION_S = 500.0
 NODE_NAMES = ('rlv_plant', 'rlv_guidance', 'outer_observer', 'inner_observer',
               'outer_controller', 'inner_controller')
+# Nodes of the graph without core parameters: their blocks may hold the graph's keys only
+# (an effective params.yaml of a run can be given back as --params).
+GRAPH_ONLY_NODES = ('rlv_monitor', 'rlv_recorder')
 
 
 class ScenarioError(ValueError):
@@ -128,6 +143,63 @@ class RunSpec:
 
 def _maybe_float(value):
     return float(value) if isinstance(value, (int, float)) else None
+
+
+def node_declarations():
+    """``{node_name: {key: default}}``: every key each node's core reads, declared by its package."""
+    return {
+        'rlv_plant': plant_mod.PARAMETER_DEFAULTS,
+        'rlv_guidance': guidance_mod.PARAMETER_DEFAULTS,
+        'outer_observer': observer_parameters.OUTER_OBSERVER_DEFAULTS,
+        'inner_observer': observer_parameters.INNER_OBSERVER_DEFAULTS,
+        'outer_controller': controller_parameters.OUTER_CONTROLLER_DEFAULTS,
+        'inner_controller': controller_parameters.INNER_CONTROLLER_DEFAULTS,
+    }
+
+
+def check_declared(blocks, path):
+    """Refuse a node block or key that no node declares (`params_mod.UnknownParameterError`)."""
+    declarations = node_declarations()
+    where = os.path.basename(path)
+    params_mod.check_known_nodes(blocks, (*declarations, *GRAPH_ONLY_NODES), where)
+    for name, block in blocks.items():
+        known = set(declarations.get(name, ())) | set(params_mod.GRAPH_KEYS)
+        params_mod.check_known_keys(block, known, f'{where}: {name}',
+                                    allowed_prefixes=(params_mod.QOS_OVERRIDES_PREFIX,))
+
+
+def with_declared_defaults(blocks):
+    """Every node's block with its declared defaults underneath (what the nodes declare)."""
+    merged = copy.deepcopy(blocks)
+    shared = merged.get(params_mod.WILDCARD, {})
+    for name, declared in node_declarations().items():
+        merged[name] = params_mod.with_defaults(copy.deepcopy(declared),
+                                                {**shared, **merged.get(name, {})})
+    return merged
+
+
+def check_values(params, observer, path):
+    """Build every core of the run from its block, as the nodes will; ScenarioError if one fails.
+
+    The same ``from_params`` calls the nodes and the reference loop make, so that a bad value
+    (``k: fifteen``) is refused, naming the node and the key, before any process starts.
+    """
+    builders = (
+        ('rlv_plant', lambda block: vehicle_mod.load_vehicle(
+            plant_mod.PlantConfig.from_params(block).vehicle_file or None)),
+        ('rlv_guidance', guidance_mod.GuidanceConfig.from_params),
+        ('outer_observer', lambda block: make_observer(observer, block)),
+        ('inner_observer', lambda block: make_observer(observer, block)),
+        ('outer_controller', super_twisting.OuterControllerGains.from_params),
+        ('inner_controller', super_twisting.InnerControllerGains.from_params),
+    )
+    for name, build in builders:
+        try:
+            build(params[name])
+        except KeyError as err:
+            raise ScenarioError(f'{path}: {name}: missing parameter {err.args[0]!r}') from None
+        except (ValueError, TypeError) as err:
+            raise ScenarioError(f'{path}: {name}: {err}') from None
 
 
 def _check_choice(kind, value, allowed):
@@ -221,10 +293,14 @@ def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=Non
     Raises
     ------
     ScenarioError
-        Unknown names, a missing node block, disagreeing torque limits, an outer
+        Unknown names, a value a core refuses, disagreeing torque limits, an outer
         acceleration limit beyond the actuator's authority or a bad duration.
     rlv_common.core.params.ParamFileError
-        A missing or malformed parameter file.
+        A missing or malformed parameter file, or a key or node block nothing declares
+        (`rlv_common.core.params.UnknownParameterError`, naming the closest declared one).
+
+    Node blocks the file omits, and keys a block omits, take the declaring package's
+    defaults, exactly as the nodes declare them.
     """
     if scenario not in SCENARIOS:
         raise ScenarioError(f'unknown scenario {scenario!r}; choose one of {list(SCENARIOS)}')
@@ -240,14 +316,14 @@ def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=Non
         if gains is not None and gains not in GAIN_SETS:
             raise ScenarioError(f'unknown gain set {gains!r}; choose one of {sorted(GAIN_SETS)}')
         gains = 'custom' if gains is None else gains
-    params = copy.deepcopy(params_mod.load_param_file(params_path))
-    missing = [name for name in NODE_NAMES if name not in params]
-    if missing:
-        raise ScenarioError(f'{params_path}: no parameter block for node(s) {missing}')
+    blocks = params_mod.load_param_file(params_path)
+    check_declared(blocks, params_path)
+    params = with_declared_defaults(blocks)
     for block in ('outer_controller', 'inner_controller'):
         params[block]['law'] = law
     _check_torque_limits(params, params_path)
     _check_acceleration_limits(params, params_path)
+    check_values(params, observer, params_path)
     dt = params_mod.require_number(params[params_mod.WILDCARD], 'dt', strictly_positive=True,
                                    where='/**')
     duration_s = DEFAULT_DURATION_S if duration_s is None else float(duration_s)

@@ -33,6 +33,7 @@ import math
 
 import numpy as np
 from rlv_common.core.params import ParamFileError
+from rlv_common.core.vehicle_defaults import TORQUE_LIMIT_NM
 
 from rlv_dynamics.core import frames
 from rlv_dynamics.core.aerodynamics import AeroModel
@@ -48,7 +49,7 @@ TWO_PI = 2.0 * math.pi
 PARAMETER_DEFAULTS = {
     'vehicle_file': '',                      # '' = packaged data/horus2b.yaml
     'dt': 0.01,                              # s, nominal step
-    'torque_limit': [5.0e5, 5.0e5, 5.0e5],   # N m per body axis (x roll, y yaw, z pitch)
+    'torque_limit': list(TORQUE_LIMIT_NM),   # N m per body axis (x roll, y yaw, z pitch)
     'initial.altitude': 70000.0,             # m
     'initial.speed': 5941.0,                 # m/s (Mach 20 at 70 km)
     'initial.flight_path_angle_deg': -0.5,   # deg
@@ -119,7 +120,7 @@ class PlantConfig:
 
     vehicle_file: str = ''
     dt: float = 0.01
-    torque_limit: tuple = (5.0e5, 5.0e5, 5.0e5)
+    torque_limit: tuple = TORQUE_LIMIT_NM
     initial_altitude: float = 70000.0
     initial_speed: float = 5941.0
     initial_flight_path_angle: float = -0.5 * DEG

@@ -1,0 +1,45 @@
+"""Parameter declarations of the outer and inner controller nodes: every key, its default.
+
+The defaults are the paper's Table 3 gains as printed (gamma = 1.5) and the documented
+choices for what the paper leaves open (docs/scenarios.md, docs/controllers.md). A parameter
+file overrides them; a key that is not declared here is refused
+(``rlv_common.core.params.check_known_keys``).
+"""
+from rlv_common.core.vehicle_defaults import INERTIA_J0, TORQUE_LIMIT_NM
+
+# Fraction of the actuator's angular-acceleration authority the outer loop may command.
+ACCELERATION_AUTHORITY_FRACTION = 0.5
+
+OUTER_CONTROLLER_DEFAULTS = {
+    'law': 'proposed',              # proposed (eq. 24) | compared
+    'k': 2.0,                       # k_Omega (Table 3)
+    'k1': 2.0,                      # k_Omega1
+    'k2': 4.0,                      # k_Omega2
+    'k3': 1.0,                      # k_Omega3
+    'k4': 0.5,                      # k_Omega4
+    'gamma': 1.5,                   # gamma_Omega (Table 3 as printed; theory needs < 1)
+    'epsilon': 1.0e-3,              # rad, boundary layer of sat
+    'discretization': 'implicit',   # implicit (backward Euler) | explicit (paper-literal)
+    'implicit_horizon': 4.0,        # steps
+    'rate_limit': [0.35, 0.35, 0.35],  # rad/s per body axis (20 deg/s)
+    'acceleration_limit': [ACCELERATION_AUTHORITY_FRACTION * m / j
+                           for m, j in zip(TORQUE_LIMIT_NM, INERTIA_J0)],  # rad/s^2
+    'anti_windup': True,
+}
+
+INNER_CONTROLLER_DEFAULTS = {
+    'law': 'proposed',              # proposed (eq. 41) | compared
+    'k': 15.0,                      # k_omega (Table 3)
+    'k1': 5.0,                      # k_omega1
+    'k2': 4.5,                      # k_omega2
+    'k3': 0.2,                      # k_omega3
+    'k4': 0.2,                      # k_omega4
+    'gamma': 1.5,                   # gamma_omega (Table 3 as printed; theory needs < 1)
+    'epsilon': 1.0e-3,              # rad/s, boundary layer of sat
+    'inertia': list(INERTIA_J0),    # kg m^2, J0
+    'torque_limit': list(TORQUE_LIMIT_NM),  # N m per axis, as the plant's
+    'use_rate_command_derivative': True,
+    'anti_windup': True,
+    'discretization': 'implicit',
+    'implicit_horizon': 1.0,        # steps
+}
