@@ -4,8 +4,14 @@
 # since the last run it returns in well under a second.
 set -euo pipefail
 source "$(dirname "$0")/env.sh"
+# Exit codes (README, "Exit codes"): 0 ready, 1 an install step failed, 2 bad arguments.
 quiet_if_fresh=0
-[ "${1:-}" = "--quiet-if-fresh" ] && quiet_if_fresh=1
+case "$#:${1:-}" in
+  0:) ;;
+  1:--quiet-if-fresh) quiet_if_fresh=1 ;;
+  *) echo "setup.sh: error: unknown argument(s) $* (usage: scripts/setup.sh [--quiet-if-fresh])" >&2
+     exit 2 ;;
+esac
 cd "$RLV_ROOT"
 stamp_dir="$RLV_VENV/.rlv-stamps"
 python_bin="${PYTHON:-python3}"

@@ -9,8 +9,13 @@ start=$(date +%s)
 python -m pytest "$@"
 rc=$?
 echo "test.sh: pytest exit code $rc after $(( $(date +%s) - start )) s"
-if [ "$rc" = 5 ]; then
-  echo "test.sh: pytest collected no tests: that is a failure" >&2
-  exit 1
-fi
-exit "$rc"
+# pytest's own codes mapped to the project's (README, "Exit codes"): 0 all passed,
+# 1 a test failed (or pytest's internal error, or no test collected), 2 bad arguments
+# (pytest's usage error 4), 130 interrupted (pytest's 2).
+case "$rc" in
+  0) exit 0 ;;
+  2) exit 130 ;;
+  4) exit 2 ;;
+  5) echo "test.sh: pytest collected no tests: that is a failure" >&2; exit 1 ;;
+  *) exit 1 ;;
+esac

@@ -1,9 +1,10 @@
-# Theory-consistent configuration of Mu et al. (IEEE Access 2019): Table 3 gains EXCEPT
-# gamma_Omega = gamma_omega = 0.5 (eqs. 21, 39 require 0 < gamma < 1); every other value is
-# identical to paper.yaml, with the documented choices for everything the paper
-# leaves open (docs/scenarios.md explains each value). ONE file for the in-process reference
-# loop (scripts/run_reference.sh --params) and the node graph (--ros-args --params-file).
-# SI units and radians unless a key says _deg.
+# Table 3 gains of Mu et al. (IEEE Access 2019) EXCEPT gamma_Omega = gamma_omega = 0.5, the
+# one condition Table 3 visibly breaks (eqs. 21, 39 require 0 < gamma < 1); every other value
+# is identical to paper.yaml. It does NOT meet the paper's other conditions: check_gains.sh
+# fails 12 of 44 on it (Table 1 / eq. (10): E11a and E11b of the SESO; eq. (32), P and Q of
+# (31) for both controllers). config/conditions.yaml is the gain set that meets all 44.
+# ONE file for the in-process reference loop (scripts/run_reference.sh --params) and the
+# node graph (--ros-args --params-file). SI units and radians unless a key says _deg.
 /**:
   ros__parameters:
     dt: 0.01                      # s, flight-software step (paper: 0.01 s, 100 Hz)

@@ -369,7 +369,7 @@ def build_parser():
                         help='proposed | steso | compared (default %(default)s)')
     parser.add_argument('--observer', default=None, help='override: seso | steso')
     parser.add_argument('--controller', default=None, help='override: proposed | compared')
-    parser.add_argument('--gains', default=None, help='paper | theory (default paper)')
+    parser.add_argument('--gains', default=None, help='paper | theory | conditions (default paper)')
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     parser.add_argument('--duration', type=float, default=None,
                         help='simulated time [s] (default %g)' % scenarios.DEFAULT_DURATION_S)

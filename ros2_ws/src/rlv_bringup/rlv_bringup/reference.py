@@ -38,8 +38,9 @@ def build_parser():
                              'super-twisting) or compared (STESO + compared law); '
                              'default %(default)s')
     parser.add_argument('--gains', default=None,
-                        help='paper (Table 3 as printed) or theory (0 < gamma < 1); default '
-                             'paper, or "custom" with --params')
+                        help='paper (Table 3 as printed), theory (Table 3 with 0 < gamma < '
+                             '1) or conditions (meets every condition of Table 1 and eq. '
+                             '(32)); default paper, or "custom" with --params')
     parser.add_argument('--observer', default=None, help='override: seso or steso')
     parser.add_argument('--controller', default=None, help='override: proposed or compared')
     parser.add_argument('--duration', type=float, default=None,
@@ -91,6 +92,15 @@ def _format_axes(block, fmt='{:.4g}'):
                      for key, value in block.items())
 
 
+def _format_limit(value, fmt='{:.4g}'):
+    """A per-axis figure (``{'x': .., 'y': .., 'z': ..}``, a list or a scalar) on one line."""
+    if isinstance(value, dict):
+        return _format_axes(value, fmt)
+    if isinstance(value, (list, tuple)):
+        return _format_axes(dict(zip('xyz', value)), fmt)
+    return 'n/a' if value is None else fmt.format(value)
+
+
 def print_report(summary, stream=sys.stdout):
     """A few human-readable lines of the summary."""
     print(f"status: {summary['status']}" + (f" ({summary['message']})"
@@ -100,11 +110,14 @@ def print_report(summary, stream=sys.stdout):
     print('max |attitude error| [deg]: '
           + _format_axes(summary['max_abs_attitude_error_deg']), file=stream)
     conv = summary['convergence_time_s']
-    print(f"convergence [s]: outer {conv['outer']}, inner {conv['inner']}", file=stream)
+    print('convergence [s]: ' + ', '.join(
+        f"{loop} {'not reached' if conv[loop] is None else f'{conv[loop]:.2f}'}"
+        for loop in ('outer', 'inner')), file=stream)
     print('max |rate| [deg/s]: ' + _format_axes(summary['max_abs_rate_deg_s']), file=stream)
     torque = summary['torque']
-    print('max |torque| [N m]: ' + _format_axes(summary['max_abs_torque_Nm'])
-          + f" (limit {torque['limit_Nm']}, demand/limit {torque['demand_over_limit']})",
+    print('max |torque| [N m]: ' + _format_axes(summary['max_abs_torque_Nm']), file=stream)
+    print('torque limit [N m]: ' + _format_limit(torque['limit_Nm'])
+          + '; peak demand / limit: ' + _format_limit(torque['demand_over_limit'], '{:.3g}'),
           file=stream)
 
 

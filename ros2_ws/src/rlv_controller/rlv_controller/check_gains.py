@@ -1,7 +1,10 @@
 """Command line of the gain checker: ``scripts/check_gains.sh FILE.yaml [--json OUT]``.
 
 Prints every condition of Table 1, eq. (32) and (21)/(39) with its value and PASS/FAIL.
-Exit codes: 0 all conditions pass, 1 some fail, 2 bad input (one-line error, no traceback).
+Exit codes: 0 the file was checked and every condition passes; 1 the file was checked and
+at least one condition FAILS (a result, the table says which; not a crash); 2 bad input
+(unknown option, missing or malformed file, a key no node declares, a bad value: one-line
+error, no table).
 """
 import argparse
 import json

@@ -15,8 +15,10 @@ steso      steso     proposed     the proposed law fed by the compared observer
 compared   steso     compared     "compared controller" = law of [1] + STESO (Table 4)
 ========== ========= ============ ====================================================
 
-Two gain sets ship with the package (``config/paper.yaml``: Table 3 as printed, with
-gamma = 1.5; ``config/theory.yaml``: the same but 0 < gamma < 1 as eqs. (21), (39) require).
+Three gain sets ship with the package (``config/paper.yaml``: Table 3 as printed, with
+gamma = 1.5; ``config/theory.yaml``: the same but 0 < gamma < 1 as eqs. (21), (39) require,
+which still fails 12 of the checker's 44 conditions; ``config/conditions.yaml``: gains that
+meet all 44 conditions of Table 1 and eqs. (10)-(13), (31), (32), (34)).
 ``--observer`` / ``--controller`` override the scenario's choice; the law is written into the
 ``outer_controller`` and ``inner_controller`` blocks, exactly as a node graph would be
 configured, so the nodes and the reference loop see the same parameters.
@@ -81,7 +83,7 @@ SCENARIOS = {
         'compared', 'steso', 'compared',
         'compared controller (law of [1]) with the STESO (42)'),
 }
-GAIN_SETS = {'paper': 'paper.yaml', 'theory': 'theory.yaml'}
+GAIN_SETS = {'paper': 'paper.yaml', 'theory': 'theory.yaml', 'conditions': 'conditions.yaml'}
 
 
 def config_dir():

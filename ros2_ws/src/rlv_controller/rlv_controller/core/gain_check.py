@@ -26,10 +26,13 @@ import math
 
 import numpy as np
 
-from rlv_common.core.params import ParamFileError, read_param_blocks, require_number
+from rlv_common.core.params import (check_known_keys, GRAPH_KEYS, ParamFileError,
+                                    QOS_OVERRIDES_PREFIX, read_param_blocks, require_number)
+from rlv_observer.core import parameters as observer_parameters
 from rlv_observer.core.seso import SESOGains
 from rlv_observer.core.steso import STESOGains
 
+from .parameters import INNER_CONTROLLER_DEFAULTS, OUTER_CONTROLLER_DEFAULTS
 from .super_twisting import InnerControllerGains, OuterControllerGains
 
 # Documented defaults of the free quantities (docs/controllers.md, "Gain checker").
@@ -42,6 +45,13 @@ DEFAULTS = {
 }
 OBSERVER_CHOICES = ('seso', 'steso', 'both')
 REQUIRED_BLOCKS = ('outer_controller', 'inner_controller', 'outer_observer', 'inner_observer')
+# The keys each checked block may hold, with the defaults its node declares.
+DECLARATIONS = {
+    'outer_controller': OUTER_CONTROLLER_DEFAULTS,
+    'inner_controller': INNER_CONTROLLER_DEFAULTS,
+    'outer_observer': observer_parameters.OUTER_OBSERVER_DEFAULTS,
+    'inner_observer': observer_parameters.INNER_OBSERVER_DEFAULTS,
+}
 # Relative tolerance of the equality E11b = beta_s2 / epsilon (eq. 10).
 EQUALITY_RTOL = 1e-6
 
@@ -203,9 +213,7 @@ def controller_conditions(block, gains, delta, delta_name):
 
 def _settings(blocks):
     raw = blocks.get('gain_check', {})
-    unknown = sorted(set(raw) - set(DEFAULTS))
-    if unknown:
-        raise GainCheckError(f'gain_check block: unknown keys {unknown}')
+    check_known_keys(raw, DEFAULTS, 'gain_check')
     settings = dict(DEFAULTS)
     for key in ('varpi_1', 'varpi_2', 'delta_1', 'delta_2'):
         if key in raw:
@@ -236,13 +244,19 @@ def check_param_blocks(blocks, observer=None):
     Raises
     ------
     GainCheckError, rlv_common.core.params.ParamFileError
-        On a missing block, a missing/invalid gain or an unknown observer name.
+        On a missing block, an invalid gain, a key the block's node does not declare
+        (``UnknownParameterError``, naming the closest declared key) or an unknown observer.
+
+    Keys a block omits take the defaults its node declares, as the node itself would.
     """
     missing = [name for name in REQUIRED_BLOCKS if name not in blocks]
     if missing:
         raise GainCheckError(f'parameter file lacks the block(s) {missing}')
     shared = blocks.get('/**', {})
-    merged = {name: {**shared, **blocks[name]} for name in REQUIRED_BLOCKS}
+    for name in REQUIRED_BLOCKS:
+        check_known_keys(blocks[name], set(DECLARATIONS[name]) | set(GRAPH_KEYS), name,
+                         allowed_prefixes=(QOS_OVERRIDES_PREFIX,))
+    merged = {name: {**DECLARATIONS[name], **shared, **blocks[name]} for name in REQUIRED_BLOCKS}
     settings = _settings(blocks)
     selected = check_observer_name(observer if observer is not None else settings['observer'])
     rows = []
