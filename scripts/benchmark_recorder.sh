@@ -4,4 +4,4 @@
 #   [--json FILE]   (a benchmark: reports speed, never fails on it)
 source "$(dirname "$0")/env.sh"
 rlv_ensure_setup
-exec python -m rlv_recorder.benchmark "$@"
+exec python -m rlv_bringup.benchmark_recorder "$@"

@@ -4,4 +4,4 @@
 #   [--scenarios proposed steso compared] [--replay-from proposed]
 source "$(dirname "$0")/env.sh"
 rlv_ensure_setup
-exec python -m rlv_recorder.compare_observers "$@"
+exec python -m rlv_analysis.compare_observers "$@"

@@ -8,7 +8,7 @@ import pytest
 
 SRC = pathlib.Path(__file__).resolve().parent.parent / 'ros2_ws' / 'src'
 PACKAGES = ['rlv_common', 'rlv_dynamics', 'rlv_guidance', 'rlv_observer', 'rlv_controller',
-            'rlv_bringup', 'rlv_recorder']
+            'rlv_bringup', 'rlv_recorder', 'rlv_analysis']
 FORBIDDEN_IN_CORE = ('rclpy', 'rosidl', 'rosbag2', 'builtin_interfaces', 'rosgraph_msgs')
 
 

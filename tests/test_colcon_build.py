@@ -24,7 +24,7 @@ def test_colcon_builds_every_package(tmp_path):
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     install = tmp_path / 'install'
     for package in ('rlv_common', 'rlv_dynamics', 'rlv_guidance', 'rlv_observer',
-                    'rlv_controller', 'rlv_bringup', 'rlv_recorder'):
+                    'rlv_controller', 'rlv_bringup', 'rlv_recorder', 'rlv_analysis'):
         marker = install / package / 'share' / 'ament_index' / 'resource_index' / 'packages'
         assert (marker / package).is_file(), f'{package} not in the ament index'
         assert (install / package / 'share' / package / 'package.xml').is_file()

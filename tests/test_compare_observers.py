@@ -20,7 +20,7 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 def test_compare_observers_pipeline(tmp_path, ros_domain_id):
     out = tmp_path / 'cmp'
     result = subprocess.run(
-        [sys.executable, '-m', 'rlv_recorder.compare_observers', '--out', str(out),
+        [sys.executable, '-m', 'rlv_analysis.compare_observers', '--out', str(out),
          '--duration', '2', '--scenarios', 'proposed', 'compared'],
         capture_output=True, text=True, timeout=900)
     assert result.returncode == 0, result.stdout + result.stderr

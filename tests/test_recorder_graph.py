@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
-from rlv_recorder.bag_timeseries import bag_to_timeseries, read_vectors
+from rlv_analysis.bag_timeseries import bag_to_timeseries, read_vectors
 from rlv_recorder.core import bag_reader
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]

@@ -10,6 +10,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rlv_common</exec_depend>
+  <!-- core/gain_check.py checks the observer conditions of Table 1 with the observer gains. -->
+  <exec_depend>rlv_observer</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
 

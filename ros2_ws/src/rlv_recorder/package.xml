@@ -14,9 +14,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
-  <!-- Also uses the PyPI packages mcap (writer/reader); bag_timeseries, plot_bag and
-       compare_observers use rlv_bringup and rlv_observer at run time, not declared here
-       because rlv_bringup depends on rlv_recorder (no cycles). -->
+  <!-- Also uses the PyPI package mcap (writer/reader). -->
 
   <test_depend>python3-pytest</test_depend>
 

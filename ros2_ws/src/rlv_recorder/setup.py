@@ -29,7 +29,6 @@ setup(
             'recorder_node = rlv_recorder.recorder_node:main',
             'replay_node = rlv_recorder.replay_node:main',
             'bag_info = rlv_recorder.bag_info:main',
-            'plot_bag = rlv_recorder.plot_bag:main',
         ],
     },
 )

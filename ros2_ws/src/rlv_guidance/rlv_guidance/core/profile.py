@@ -2,7 +2,7 @@
 
 Both are piecewise-linear tables held constant beyond their ends. The defaults are the design
 notes' alpha corridor (20, 51.2452 deg), (10, 45), (6, 30), (3, 20) in (Mach, deg) and the bank
-profile of docs/guidance.md (tuned with ``rlv_guidance.core.trajectory_check``).
+profile of docs/guidance.md (tuned with ``rlv_analysis.core.trajectory_check``).
 """
 import bisect
 import math

@@ -1,4 +1,4 @@
-"""SISO observer benchmark of Sec. V: schema, window semantics, plant, CLI errors."""
+"""SISO observer test of Sec. V (Table 2): schema, window semantics, plant, CLI errors."""
 import json
 import math
 import os
@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from rlv_observer import benchmark
+from rlv_analysis import observer_siso as benchmark
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXACT = 1e-12
@@ -54,7 +54,7 @@ def cli_run(tmp_path_factory):
     out = tmp_path_factory.mktemp('bench') / 'bench.json'
     plot = out.with_suffix('.png')
     result = subprocess.run(
-        ['bash', os.path.join(REPO, 'scripts', 'observer_benchmark.sh'), '--json', str(out),
+        ['bash', os.path.join(REPO, 'scripts', 'observer_siso.sh'), '--json', str(out),
          '--plot', str(plot)], capture_output=True, text=True, timeout=120, cwd=REPO)
     return result, out, plot
 
@@ -77,7 +77,7 @@ def test_step_at_10_s_bounds_every_whole_run_maximum(cli_run):
     """At t = 10 s the estimate still reflects Delta_f = 0, so the error is -cos(20) = -0.408.
 
     Hence no observer can have a whole-run maximum below 0.408 in magnitude, larger than
-    both of Table 2's printed values (design notes sec. 2, docs/observer-benchmark.md).
+    both of Table 2's printed values (docs/observer-siso.md).
     """
     _, out, _ = cli_run
     document = json.loads(out.read_text())
@@ -97,7 +97,7 @@ def test_single_observer_json_holds_only_that_observer(tmp_path):
 
 
 def test_unknown_observer_is_a_clear_error_with_exit_2():
-    result = subprocess.run([sys.executable, '-m', 'rlv_observer.benchmark', '--observer',
+    result = subprocess.run([sys.executable, '-m', 'rlv_analysis.observer_siso', '--observer',
                              'kalman'], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert "unknown observer 'kalman'" in result.stderr

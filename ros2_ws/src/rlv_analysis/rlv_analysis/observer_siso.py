@@ -1,4 +1,4 @@
-"""SISO observer benchmark of Sec. V of Mu et al. (2019): SESO vs STESO (Table 2, Fig. 3).
+"""SISO observer test of Sec. V of Mu et al. (2019): SESO vs STESO (Table 2, Fig. 3).
 
 The test system is ``dx/dt = Delta_f(t)`` (so the observer's known model rate is 0 and its
 measurement is ``z = x``) with
@@ -17,7 +17,7 @@ figure is the SIGNED maximum error: the error of largest magnitude with its sign
 
 Usage::
 
-    python -m rlv_observer.benchmark [--json FILE] [--plot FILE.png] [--observer seso|steso|both]
+    python -m rlv_analysis.observer_siso [--json FILE] [--plot FILE.png] [--observer seso|steso|both]
 
 Exit codes: 0 ok, 2 bad arguments (one-line error). No ROS needed.
 """
@@ -46,7 +46,7 @@ WINDOWS = ('whole', 'constant', 'cosine')
 
 
 class BenchmarkError(ValueError):
-    """Bad benchmark argument (for example an unknown observer name)."""
+    """Bad argument (for example an unknown observer name)."""
 
 
 def disturbance(t):
@@ -130,7 +130,7 @@ def run_benchmark(observers=OBSERVERS, dt=DT):
 
 
 def to_json(results, dt=DT):
-    """The JSON document of the benchmark (schema in docs/observer-benchmark.md)."""
+    """The JSON document of the test (schema in docs/observer-siso.md)."""
     document = {name: dict(results[name]) for name in OBSERVERS if name in results}
     document['paper'] = dict(PAPER_TABLE_2)
     document['dt'] = dt
@@ -178,7 +178,7 @@ def plot(traces, path):
 
 def parse_args(argv):
     """Parse the command line; unknown observers raise :class:`BenchmarkError`."""
-    parser = argparse.ArgumentParser(prog='observer_benchmark.sh', description=__doc__.split(
+    parser = argparse.ArgumentParser(prog='observer_siso.sh', description=__doc__.split(
         '\n')[0])
     parser.add_argument('--json', metavar='FILE', help='write the results as JSON')
     parser.add_argument('--plot', metavar='FILE.png', help='write the Fig. 3 equivalent')
@@ -194,7 +194,7 @@ def main(argv=None):
     try:
         args = parse_args(sys.argv[1:] if argv is None else argv)
     except BenchmarkError as err:
-        print(f'observer_benchmark: error: {err}', file=sys.stderr)
+        print(f'observer_siso: error: {err}', file=sys.stderr)
         return 2
     observers = OBSERVERS if args.observer == 'both' else (args.observer,)
     results, traces, seconds = run_benchmark(observers)
@@ -211,7 +211,7 @@ def main(argv=None):
         if args.plot:
             plot(traces, args.plot)
     except OSError as err:
-        print(f'observer_benchmark: error: cannot write output: {err}', file=sys.stderr)
+        print(f'observer_siso: error: cannot write output: {err}', file=sys.stderr)
         return 2
     return 0
 

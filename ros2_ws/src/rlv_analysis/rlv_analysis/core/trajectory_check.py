@@ -6,7 +6,7 @@ plant's attitude is set to the commanded (alpha_d, beta_d, gamma_d) for the curr
 (gravity, US76, HORUS-2B lift and drag) matters. It is how the bank profile was tuned so that
 the flight lasts about 500 s from Mach 20 to Mach 3.
 
-Run: ``python -m rlv_guidance.core.trajectory_check [--dt 0.05] [--bank-scale 1.0]``.
+Run: ``python -m rlv_analysis.core.trajectory_check [--dt 0.05] [--bank-scale 1.0]``.
 """
 import argparse
 import dataclasses
@@ -15,7 +15,6 @@ import math
 import numpy as np
 from rlv_dynamics.core import frames
 from rlv_dynamics.core.plant import PlantConfig, RLVPlant
-
 from rlv_guidance.core.guidance import Guidance, GuidanceConfig
 
 

@@ -26,7 +26,7 @@ import sys
 import tempfile
 import time
 
-from .core import bag_reader, bag_writer
+from rlv_recorder.core import bag_reader, bag_writer
 
 FLIGHT_S = 500.0
 

@@ -17,7 +17,7 @@ Usage::
     truth, RMS and max abs per axis, over the whole run and over ``t >= SETTLED_S``.
     The SESO replay is also checked against the estimates of the original closed loop
     (same inputs, same code: they agree to ~1e-12; `REPRODUCTION_TOLERANCE` = 1e-9).
-(c) Writes ``DIR/report.md``: Table 2 (``rlv_observer.benchmark``, the SISO test) and Table
+(c) Writes ``DIR/report.md``: Table 2 (``rlv_analysis.observer_siso``, the SISO test) and Table
     4 (closed-loop maxima computed from the bags) beside the paper's numbers, the open-loop
     estimate comparison, and the figures equivalent to Figs. 3-9 made from the bags
     (`rlv_bringup.core.plots` on `bag_timeseries.bag_to_timeseries`).
@@ -30,15 +30,23 @@ import copy
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
 
+import matplotlib
 import numpy as np
+from rlv_bringup.core import plots
+from rlv_bringup.core import summary as summary_mod
+from rlv_recorder.core.bag_reader import BagError, BagReader
 import yaml
 
 from .bag_timeseries import bag_to_timeseries, read_vectors
-from .core.bag_reader import BagError, BagReader
+from .plot_bag import step_of
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402  (after the non-interactive backend is chosen)
 
 SCENARIOS = ('proposed', 'steso', 'compared')
 NAMESPACES = {'seso': '/seso', 'steso': '/steso'}
@@ -55,26 +63,59 @@ SETTLED_S = 5.0  # s: error window after the initial transient (paper: 1.6 s / 1
 REPRODUCTION_TOLERANCE = 1e-9
 PAPER_TABLE_4 = {'proposed': (1.028, 0.18, 0.89), 'compared': (7.2, 0.8, 1.0)}
 PAPER_TABLE_2 = {'seso': 0.1292, 'steso': -0.3081}
+PROGRESS_PERIOD_S = 10.0  # s of wall time between two progress lines of a long step
+LAUNCHER_PROGRESS = 'run_sim: t = '  # the launcher's progress lines start with this
+
+
+def say(text):
+    """One progress line on stdout (the pipeline takes minutes per step)."""
+    print(f'compare_observers: {text}', flush=True)
 
 
 class CompareError(RuntimeError):
     """A step of the pipeline failed; the message names it and its log."""
 
 
-def _run(argv, log_path, timeout):
+def _run(argv, log_path, timeout, label=None):
+    """Run `argv` with its output in `log_path`; with a `label`, relay its progress lines.
+
+    Every `PROGRESS_PERIOD_S` the newest launcher progress line of the log is printed,
+    prefixed with `label`.
+    """
+    deadline = time.monotonic() + timeout
     with open(log_path, 'wb') as log:
         proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
                                 start_new_session=True)
-        try:
-            return proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            _stop(proc)
-            raise CompareError(f'{argv[2]} did not finish in {timeout:g} s (log {log_path})')
+        shown = None
+        while True:
+            try:
+                return proc.wait(timeout=min(PROGRESS_PERIOD_S,
+                                             max(deadline - time.monotonic(), 0.0)))
+            except subprocess.TimeoutExpired:
+                if time.monotonic() >= deadline:
+                    _stop(proc)
+                    raise CompareError(
+                        f'{argv[2]} did not finish in {timeout:g} s (log {log_path})')
+            latest = _latest_progress(log_path) if label else None
+            if latest and latest != shown:
+                say(f'{label}: {latest}')
+                shown = latest
+
+
+def _latest_progress(log_path, tail_bytes=4096):
+    """The last launcher progress line in the log's tail (None when there is none yet)."""
+    try:
+        with open(log_path, 'rb') as handle:
+            handle.seek(max(os.path.getsize(log_path) - tail_bytes, 0))
+            lines = handle.read().decode('utf-8', 'replace').splitlines()
+    except OSError:
+        return None
+    progress = [line.split(': ', 1)[1] for line in lines if line.startswith(LAUNCHER_PROGRESS)]
+    return progress[-1].strip() if progress else None
 
 
 def _stop(proc, grace=(2.0, 1.5, 1.0)):
     """SIGINT -> SIGTERM -> SIGKILL to the child's process group."""
-    import signal
     for signum, wait in zip((signal.SIGINT, signal.SIGTERM, signal.SIGKILL), grace):
         if proc.poll() is not None:
             return proc.returncode
@@ -97,16 +138,16 @@ def run_flights(out, scenarios, duration, gains, timeout):
         bag = os.path.join(out, 'bags', name)
         os.makedirs(run_dir, exist_ok=True)
         argv = [sys.executable, '-m', 'rlv_bringup.launcher', '--scenario', name,
-                '--record', bag, '--run-dir', run_dir, '--quiet',
+                '--record', bag, '--run-dir', run_dir,
                 '--summary', os.path.join(run_dir, 'summary.json')]
         if duration is not None:
             argv += ['--duration', str(duration)]
         if gains:
             argv += ['--gains', gains]
         start = time.monotonic()
-        codes[name] = _run(argv, os.path.join(out, 'runs', f'{name}.log'), timeout)
-        print(f'compare_observers: {name}: exit {codes[name]} after '
-              f'{time.monotonic() - start:.1f} s', flush=True)
+        say(f'{name}: flight started (log runs/{name}.log)')
+        codes[name] = _run(argv, os.path.join(out, 'runs', f'{name}.log'), timeout, label=name)
+        say(f'{name}: exit {codes[name]} after {time.monotonic() - start:.1f} s')
     return codes
 
 
@@ -255,9 +296,6 @@ def score(flight_bag, estimates_bag):
 
 def plot_estimates(series, path):
     """Open-loop comparison figure: truth, SESO and STESO estimates, both loops, 3 axes."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
     deg = math.degrees(1.0)
     fig, axes = plt.subplots(3, 2, figsize=(12.0, 7.5), sharex=True)
     for col, loop in enumerate(('outer', 'inner')):
@@ -282,12 +320,11 @@ def plot_estimates(series, path):
 
 
 def table4(out, scenarios):
-    """{scenario: summary} computed from each recorded flight (bag -> TimeSeries)."""
-    from rlv_bringup.core import summary as summary_mod
-    from .plot_bag import step_of
-    results = {}
+    """({scenario: summary}, {scenario: TimeSeries}) of each recorded flight (bag -> series)."""
+    results, runs = {}, {}
     for name in scenarios:
         bag = os.path.join(out, 'bags', name)
+        say(f'{name}: reading bags/{name}')
         try:
             series = bag_to_timeseries(bag)
         except BagError as exc:
@@ -297,15 +334,17 @@ def table4(out, scenarios):
             continue
         scenario = {'name': name, 'dt': step_of(series['t']), 'source': bag}
         results[name] = summary_mod.summarize(series, scenario, 0.0)
-    return results
+        runs[name] = series
+    return results, runs
 
 
 def run_table2(out):
-    """Table 2 and Fig. 3 from engineer A's SISO benchmark; None when it fails."""
+    """Table 2 and Fig. 3 from the SISO observer test (`observer_siso`); None when it fails."""
     path = os.path.join(out, 'table2.json')
     fig = os.path.join(out, 'figures', 'fig3_siso_observers.png')
-    code = _run([sys.executable, '-m', 'rlv_observer.benchmark', '--json', path, '--plot', fig],
-                os.path.join(out, 'runs', 'benchmark.log'), 600)
+    say('SISO observer test (Table 2)')
+    code = _run([sys.executable, '-m', 'rlv_analysis.observer_siso', '--json', path,
+                 '--plot', fig], os.path.join(out, 'runs', 'observer_siso.log'), 600)
     if code != 0 or not os.path.isfile(path):
         return None
     with open(path, encoding='utf-8') as handle:
@@ -338,11 +377,13 @@ def write_report(out, args, codes, t2, t4, scores, figures, problems):
             lines.append(f'| {kind.upper()} | {_fmt(row.get("whole"))} | '
                          f'{_fmt(row.get("constant"))} | {_fmt(row.get("cosine"))} | '
                          f'{PAPER_TABLE_2[kind]} |')
-        lines += ['', 'From `python -m rlv_observer.benchmark --json` (engineer A; window '
-                  'definitions in its docstring). Any observer\'s error at the step t = 10 s '
-                  'is at least the step cos(20) = 0.408 (DESIGN-NOTES sec. 2).', '']
+        lines += ['', 'From `python -m rlv_analysis.observer_siso --json` (window definitions '
+                  'in its docstring and docs/observer-siso.md). The disturbance jumps by '
+                  'cos(20) = 0.408 at t = 10 s, so any observer\'s error right after that '
+                  'step is at least 0.408: the paper\'s maxima cannot be whole-run maxima.',
+                  '']
     else:
-        lines += ['(the SISO benchmark failed; see `runs/benchmark.log`)', '']
+        lines += ['(the SISO observer test failed; see `runs/observer_siso.log`)', '']
     lines += ['## Table 4: max |attitude error| [deg] of the closed loop, from the bags', '',
               '| scenario | alpha | beta | gamma | paper alpha | paper beta | paper gamma |',
               '|---|---|---|---|---|---|---|']
@@ -393,16 +434,14 @@ def write_report(out, args, codes, t2, t4, scores, figures, problems):
     return os.path.join(out, 'report.md')
 
 
-def make_figures(out, t4_scenarios, series):
-    from rlv_bringup.core import plots
+def make_figures(out, runs, series):
+    """The report's figures from the flights' series (`table4`) and the open-loop series."""
+    say('figures')
     figures = []
     fig_dir = os.path.join(out, 'figures')
     fig3 = os.path.join(fig_dir, 'fig3_siso_observers.png')
     if os.path.isfile(fig3):
         figures.append(('Fig. 3: SISO observer test', fig3))
-    runs = {}
-    for name in t4_scenarios:  # the scenarios whose bags gave a Table 4 row
-        runs[name] = bag_to_timeseries(os.path.join(out, 'bags', name))
     if 'proposed' in runs:
         paths = plots.plot_run(runs['proposed'], os.path.join(fig_dir, 'proposed'),
                                label='proposed (from bag)')
@@ -455,8 +494,10 @@ def main(argv=None):
     scores, series = None, None
     source = os.path.join(out, 'bags', args.replay_from)
     try:
+        say(f'replaying bags/{args.replay_from} into SESO and STESO side by side')
         estimates = replay_observers(out, source, os.path.join(
             out, 'runs', args.replay_from, 'params.yaml'), args.timeout)
+        say('scoring the replayed estimates')
         scores, series = score(source, estimates)
         with open(os.path.join(out, 'open_loop_scores.json'), 'w', encoding='utf-8') as f:
             json.dump(scores, f, indent=2)
@@ -464,13 +505,13 @@ def main(argv=None):
         problems.append(f'open-loop replay: {exc}')
     t2 = run_table2(out)
     if t2 is None:
-        problems.append('SISO benchmark failed (runs/benchmark.log)')
-    t4 = table4(out, args.scenarios)
+        problems.append('SISO observer test failed (runs/observer_siso.log)')
+    t4, runs = table4(out, args.scenarios)
     with open(os.path.join(out, 'table4.json'), 'w', encoding='utf-8') as handle:
         json.dump({n: dict(s['max_abs_attitude_error_deg'], after_convergence=s[
             'max_abs_attitude_error_after_convergence_deg'], converged_s=s[
             'convergence_time_s']['outer']) for n, s in t4.items()}, handle, indent=2)
-    figures = make_figures(out, list(t4), series)
+    figures = make_figures(out, runs, series)
     report = write_report(out, args, codes, t2, t4, scores, figures, problems)
     print(f'compare_observers: wrote {report}')
     for problem in problems:

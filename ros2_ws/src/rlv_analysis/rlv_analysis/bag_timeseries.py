@@ -7,12 +7,14 @@ whose topic is absent or has no message at a step stay NaN, so `summarize` and t
 rlv_bringup work on any recorded run, complete or recovered after a crash.
 
 ``bag_to_timeseries(bag, prefix='')`` reads topics under ``prefix`` (e.g. ``/seso``) for the
-replayed-observer bags of compare_observers.
+replayed-observer bags of `compare_observers`.
 """
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.serialization import deserialize_message
-
-from .core.bag_reader import BagReader
+from rlv_bringup.core.timeseries import STANDARD_COLUMNS, TimeSeries
+from rlv_recorder.core.bag_reader import BagReader
 
 # topic (without prefix) -> columns (x, y, z of the Vector3Stamped)
 VECTOR_COLUMNS = {
@@ -43,7 +45,6 @@ def _stamp_ns(stamp):
 
 def read_vectors(reader, topic):
     """(stamps [ns] int64, values (n, 3) float64) of a Vector3Stamped topic, in bag order."""
-    from geometry_msgs.msg import Vector3Stamped
     stamps, values = [], []
     for message in reader.messages([topic]):
         msg = deserialize_message(message.data, Vector3Stamped)
@@ -54,7 +55,6 @@ def read_vectors(reader, topic):
 
 def read_odometry(reader, topic):
     """(stamps, (n, 6) position in L and body-frame velocity) of an Odometry topic."""
-    from nav_msgs.msg import Odometry
     stamps, values = [], []
     for message in reader.messages([topic]):
         msg = deserialize_message(message.data, Odometry)
@@ -64,7 +64,7 @@ def read_odometry(reader, topic):
     return np.array(stamps, dtype=np.int64), np.array(values, dtype=float).reshape(-1, 6)
 
 
-def bag_to_timeseries(bag, prefix='', extra=None):
+def bag_to_timeseries(bag, prefix='', extra=None, progress=None):
     """`TimeSeries` of a recorded run (see module docstring).
 
     Parameters
@@ -76,23 +76,29 @@ def bag_to_timeseries(bag, prefix='', extra=None):
     extra : dict, optional
         ``{topic: (col_x, col_y, col_z)}`` of further Vector3Stamped topics (full names);
         their columns are added to the series.
+    progress : callable, optional
+        ``progress(text)`` is called before each topic is read (a 500 s bag takes about a
+        minute to decode).
 
     Returns
     -------
     rlv_bringup.core.timeseries.TimeSeries
         Rows in stamp order; ``t`` = stamp [s].
     """
-    from rlv_bringup.core.timeseries import STANDARD_COLUMNS, TimeSeries
     reader = bag if isinstance(bag, BagReader) else BagReader(bag)
     sources = {prefix + topic: cols for topic, cols in VECTOR_COLUMNS.items()}
     sources.update(extra or {})
     columns = list(STANDARD_COLUMNS) + [c for cols in (extra or {}).values() for c in cols
                                         if c not in STANDARD_COLUMNS]
     data = {}
-    for topic, cols in sources.items():
-        if topic in reader.topics:
-            data[cols] = read_vectors(reader, topic)
+    say = progress or (lambda text: None)
+    wanted = [topic for topic in sources if topic in reader.topics]
+    for number, topic in enumerate(wanted, start=1):
+        say(f'reading {topic} ({number}/{len(wanted)}, '
+            f'{reader.topics[topic].count} messages)')
+        data[sources[topic]] = read_vectors(reader, topic)
     if prefix + ODOMETRY in reader.topics:
+        say(f'reading {prefix + ODOMETRY}')
         data[ODOMETRY_COLUMNS] = read_odometry(reader, prefix + ODOMETRY)
     row_cols = sources.get(prefix + ROW_TOPIC)
     if row_cols in data:

@@ -1,0 +1,1 @@
+"""Experiments above the flight stack: reports, comparisons, checks, bag plots and time series."""

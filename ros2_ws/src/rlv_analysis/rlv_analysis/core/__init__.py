@@ -1,0 +1,1 @@
+"""ROS-agnostic core of rlv_analysis (never imports rclpy or any *_msgs package)."""
