@@ -16,8 +16,13 @@ import sys
 import tempfile
 import time
 
-from rlv_common.processes import ManagedProcess, clean_zombie_shm, group_alive, shm_snapshot
-from rlv_common.processes import stop_all
+from rlv_common.processes import (
+    clean_zombie_shm,
+    group_alive,
+    ManagedProcess,
+    shm_snapshot,
+    stop_all,
+)
 
 
 def python_module(module, *args):

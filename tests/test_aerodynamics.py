@@ -12,8 +12,7 @@ import shutil
 
 import numpy as np
 import pytest
-from rlv_dynamics.core.aerodynamics import AeroModel, load_coefficient_tables, \
-    merged_node_table
+from rlv_dynamics.core.aerodynamics import AeroModel, load_coefficient_tables, merged_node_table
 from rlv_dynamics.core.vehicle import default_vehicle_path, load_vehicle, VehicleFileError
 
 DEG = math.pi / 180.0

@@ -10,8 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from rlv_dynamics.core.atmosphere import (AtmosphereRangeError, default_table_path,
-                                          US76Atmosphere)
+from rlv_dynamics.core.atmosphere import AtmosphereRangeError, default_table_path, US76Atmosphere
 
 # Linear interpolation of ln(rho) and a on a 100 m grid: the largest error is at the layer
 # boundaries (temperature-gradient kinks between nodes), 4.0e-4 / 2.0e-4 measured.

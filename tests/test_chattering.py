@@ -12,13 +12,15 @@ import math
 
 import numpy as np
 import pytest
-
 from rlv_common.core.com_model import attitude_kinematics_matrix, inner_model_rate
 from rlv_controller.core.loops import inner_control_step, outer_control_step
 from rlv_controller.core.super_twisting import (
-    InnerControllerGains, InnerLoopController, OuterControllerGains, OuterLoopController)
-from rlv_observer.core.loops import (
-    attitude_error, inner_observer_update, outer_observer_update)
+    InnerControllerGains,
+    InnerLoopController,
+    OuterControllerGains,
+    OuterLoopController,
+)
+from rlv_observer.core.loops import attitude_error, inner_observer_update, outer_observer_update
 from rlv_observer.core.seso import SESO, SESOGains
 
 J0 = np.array([56241.0, 1.0e6, 985392.0])

@@ -12,7 +12,6 @@ import textwrap
 
 from geometry_msgs.msg import Vector3Stamped
 import pytest
-
 from ros_helpers import ProcessGroup, TopicProbe
 
 pytestmark = pytest.mark.integration

@@ -10,12 +10,15 @@ by floating-point summation order (and Cramer's rule against LU for R^-1).
 """
 import numpy as np
 import pytest
-
 from rlv_common.core.com_model import attitude_kinematics_matrix
 from rlv_controller.core import loops as ctrl_loops
 from rlv_controller.core.sliding import implicit_sn, sn_gamma
 from rlv_controller.core.super_twisting import (
-    InnerControllerGains, InnerLoopController, OuterControllerGains, OuterLoopController)
+    InnerControllerGains,
+    InnerLoopController,
+    OuterControllerGains,
+    OuterLoopController,
+)
 from rlv_observer.core import loops as obs_loops
 from rlv_observer.core.seso import SESO, SESOGains
 from rlv_observer.core.sigmoid import sigm

@@ -25,7 +25,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from ros_helpers import assert_no_processes_with
 
 pytestmark = pytest.mark.integration

@@ -10,14 +10,13 @@ import math
 
 import numpy as np
 import pytest
+from rlv_analysis.core import trajectory_check
 from rlv_common.core.params import ParamFileError
 from rlv_dynamics.core import frames
 from rlv_dynamics.core.plant import PlantConfig, RLVPlant
-from rlv_analysis.core import trajectory_check
 from rlv_guidance.core.command_filter import CommandFilter
 from rlv_guidance.core.guidance import Guidance, GuidanceConfig, GuidanceError
-from rlv_guidance.core.profile import alpha_schedule, bank_schedule, PiecewiseLinear, \
-    ScheduleError
+from rlv_guidance.core.profile import alpha_schedule, bank_schedule, PiecewiseLinear, ScheduleError
 
 DEG = math.pi / 180.0
 

@@ -14,7 +14,6 @@ from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
-
 from rlv_common import cdr
 from rlv_common import conversions as conv
 

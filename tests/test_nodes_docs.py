@@ -8,7 +8,6 @@ import importlib
 import os
 
 import pytest
-
 from rlv_common import topics
 
 DOCS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs')

@@ -8,7 +8,6 @@ on the trigger inputs with the latest value of the others (zero-order hold).
 import itertools
 
 import pytest
-
 from rlv_common.lockstep import LockstepFault, REALTIME, StepSynchronizer, Watchdog
 
 

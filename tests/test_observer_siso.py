@@ -7,7 +7,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from rlv_analysis import observer_siso as benchmark
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -36,6 +36,12 @@ def declared_dependencies(package, packages):
     return {name for name in names if name in packages and name != package}
 
 
+def _is_dotted_module_name(text):
+    """'pkg.module' or deeper, each part a Python identifier."""
+    parts = text.split('.')
+    return len(parts) > 1 and all(part.isidentifier() for part in parts)
+
+
 def _module_exists(dotted):
     parts = dotted.split('.')
     base = SRC / parts[0] / pathlib.Path(*parts)
@@ -74,14 +80,14 @@ def uses_in_file(path, packages):
     found = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            found.update((alias.name.split('.')[0], f'import {alias.name}') for alias in node.names)
+            found.update((alias.name.split('.')[0], f'import {alias.name}')
+                         for alias in node.names)
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             found.add((node.module.split('.')[0], f'from {node.module} import'))
         elif isinstance(node, ast.Constant) and isinstance(node.value, str):
             text = node.value
             top = text.split('.')[0]
-            if '.' in text and top in packages and text.replace('.', '').replace('_', '').isalnum() \
-                    and _module_exists(text):
+            if top in packages and _is_dotted_module_name(text) and _module_exists(text):
                 found.add((top, f'module string {text!r}'))
         elif isinstance(node, ast.Call):
             target = _share_lookup_argument(node, constants)

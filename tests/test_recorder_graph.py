@@ -15,10 +15,10 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 import pytest
-from rosbags.rosbag2 import Reader as RosbagsReader
-from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 from rlv_analysis.bag_timeseries import bag_to_timeseries, read_vectors
 from rlv_recorder.core import bag_reader
+from rosbags.rosbag2 import Reader as RosbagsReader
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 

@@ -11,10 +11,9 @@ import subprocess
 import sys
 
 import pytest
-import yaml
-
 from rlv_bringup.core import scenarios
 from rlv_bringup.core import timeseries as tsc
+import yaml
 
 TIMEOUT_S = 120
 

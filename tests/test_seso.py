@@ -5,7 +5,6 @@ exactly), the setting of Sec. V, with the Sec. V gains beta_1 = 4, beta_2 = 18, 
 """
 import numpy as np
 import pytest
-
 from rlv_common.core.params import ParamFileError
 from rlv_observer.core.eso import ObserverInputError
 from rlv_observer.core.seso import SESO, SESOGains

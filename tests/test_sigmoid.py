@@ -1,7 +1,6 @@
 """Sigmoid of Sec. III-A and its derivative identity, eq. (8)."""
 import numpy as np
 import pytest
-
 from rlv_observer.core.sigmoid import sigm, sigm_derivative
 
 # Central differences with h = 1e-6 on an O(1) function: truncation ~h^2, round-off ~1e-10.

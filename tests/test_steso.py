@@ -1,10 +1,9 @@
 """STESO, eq. (42) with stabilising signs: structure and convergence to derived bounds."""
 import numpy as np
 import pytest
-from scipy.optimize import brentq
-
 from rlv_common.core.params import ParamFileError
 from rlv_observer.core.steso import signed_power, STESO, STESOGains
+from scipy.optimize import brentq
 
 GAINS = STESOGains(beta_1=5.0, beta_2=20.0, beta_3=1.5, beta_4=150.0, a=0.5)
 DT = 1e-3

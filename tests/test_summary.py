@@ -9,7 +9,6 @@ import math
 
 import numpy as np
 import pytest
-
 from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core import timeseries as tsc
 from rlv_bringup.core.timeseries import TimeSeries, TimeSeriesError

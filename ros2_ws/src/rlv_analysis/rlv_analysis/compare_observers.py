@@ -393,7 +393,7 @@ def write_report(out, args, codes, t2, t4, scores, figures, problems):
         lines.append(f'| {name} | {_fmt(err["alpha"])} | {_fmt(err["beta"])} | '
                      f'{_fmt(err["gamma"])} | {_fmt(paper[0])} | {_fmt(paper[1])} | '
                      f'{_fmt(paper[2])} |')
-    lines += ['', f'Same, after the outer loop converged (`convergence.outer.converged_s` of '
+    lines += ['', 'Same, after the outer loop converged (`convergence.outer.converged_s` of '
               'the summary; the paper does not say which window its Table 4 uses):', '',
               '| scenario | converged at [s] | alpha | beta | gamma |', '|---|---|---|---|---|']
     for name, summary in t4.items():

@@ -25,10 +25,7 @@ import sys
 import textwrap
 
 import numpy as np
-
-from rlv_bringup.core import closed_loop
-from rlv_bringup.core import plots
-from rlv_bringup.core import scenarios
+from rlv_bringup.core import closed_loop, plots, scenarios
 from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core import timeseries as tsc
 

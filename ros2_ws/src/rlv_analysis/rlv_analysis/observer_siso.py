@@ -17,7 +17,8 @@ figure is the SIGNED maximum error: the error of largest magnitude with its sign
 
 Usage::
 
-    python -m rlv_analysis.observer_siso [--json FILE] [--plot FILE.png] [--observer seso|steso|both]
+    python -m rlv_analysis.observer_siso [--json FILE] [--plot FILE.png]
+        [--observer seso|steso|both]
 
 Exit codes: 0 ok, 2 bad arguments (one-line error). No ROS needed.
 """
@@ -28,7 +29,6 @@ import sys
 import time
 
 import numpy as np
-
 from rlv_observer.core.seso import SESO, SESOGains
 from rlv_observer.core.steso import STESO, STESOGains
 
