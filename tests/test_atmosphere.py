@@ -1,6 +1,6 @@
 """US76 atmosphere table of rlv_dynamics (docs/plant.md sec. 4).
 
-Validates the packaged log-density table against the design notes' reference values and
+Validates the packaged log-density table against US76 reference values (`REFERENCE`) and
 against the ``ambiance`` package (the table's source) at random altitudes, the documented
 behaviour outside the table, and that the runtime never needs ambiance.
 """

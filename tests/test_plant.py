@@ -1,6 +1,6 @@
 """The 6-DOF truth model RLVPlant (docs/plant.md).
 
-Validates: the initial conditions (paper's attitude, design-notes flight condition); the fast
+Validates: the initial conditions (paper's attitude, the documented flight condition); the fast
 derivative against an independent composition of the readable modules (atmosphere, AeroModel,
 rigid_body, disturbance) at random states; Df_true and Dd_true of eq. (3) against central
 finite differences of the recorded states; torque clamping; the continuous Euler roll; the

@@ -29,7 +29,7 @@ from rlv_bringup.core import closed_loop, plots, scenarios
 from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core import timeseries as tsc
 
-PAPER = {  # design notes sec. 6 (Mu et al. 2019, Table 4 and Sec. V text)
+PAPER = {  # Mu et al. 2019: Table 4 and the text of Sec. V around Figs. 5-9
     'proposed': {'alpha': 1.028, 'beta': 0.18, 'gamma': 0.89},
     'compared': {'alpha': 7.2, 'beta': 0.8, 'gamma': 1.0},
     'convergence_outer_s': 1.6,

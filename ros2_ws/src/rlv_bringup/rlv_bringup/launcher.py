@@ -40,12 +40,12 @@ import time
 import numpy as np
 import yaml
 
-from rlv_bringup.core import scenarios
+from rlv_bringup.core import scenarios, timeseries
 from rlv_common import topics
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
 
 EXIT_OK = 0
-CHECKED_COLUMNS = 1 + 3 * 7  # t .. torque: the columns the reference requires finite
+CHECKED_COLUMNS = timeseries.FINITE_REQUIRED_END  # t .. torque: required finite
 EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
 PROGRESS_TAG = 'RLV_PROGRESS'
@@ -70,8 +70,13 @@ def node_specs(observer, mode):
     ]
 
 
+def _is_error_line(line):
+    """rcl's ``[ERROR]`` log lines and Python exceptions (``ValueError: ...``)."""
+    return 'error' in line.lower()
+
+
 def recorder_available():
-    """True when engineer E's recorder node is installed (``rlv_recorder.recorder_node``)."""
+    """True when the recorder node is installed (``rlv_recorder.recorder_node``)."""
     try:
         return importlib.util.find_spec(RECORDER_MODULE) is not None
     except ImportError:
@@ -204,7 +209,7 @@ class GraphRun:
         path = os.path.join(self.log_dir, f'{proc.name}.log')
         try:
             with open(path, encoding='utf-8', errors='replace') as stream:
-                lines = [line.strip() for line in stream if 'ERROR' in line or 'rror' in line]
+                lines = [line.strip() for line in stream if _is_error_line(line)]
         except OSError:
             return ''
         return ' | '.join(lines[-count:])

@@ -13,8 +13,8 @@ matched is delivered to it on matching (up to the depth) instead of being lost, 
 value depends on discovery timing. Every subscription QoS (volatile or transient-local)
 matches these publishers.
 
-``/clock``: reliable, keep-last `DATA_DEPTH`, volatile (engineer E's recommendation, so that
-a recording holds every /clock published). A reliable writer also serves best-effort readers:
+``/clock``: reliable, keep-last `DATA_DEPTH`, volatile, so that a recording holds every
+/clock published (best effort loses samples under load). A reliable writer also serves best-effort readers:
 rclpy's TimeSource subscribes best effort, depth 1, as rclcpp's ``ClockQoS``.
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy

@@ -80,7 +80,7 @@ def check_row(row, bound=None):
                if not math.isfinite(value)]
         raise DivergenceError(f'non-finite {", ".join(bad)} at t = {row[0]:.2f} s')
     for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
-        error = _wrap(row[1 + j] - row[7 + j])
+        error = _wrap(row[tsc.ATTITUDE_START + j] - row[tsc.COMMAND_START + j])
         if abs(error) > bound:
             raise DivergenceError(
                 f'{name} tracking error {math.degrees(error):.2f} deg exceeds '
@@ -334,4 +334,4 @@ class ClosedLoop:
 
 _NAN3 = np.full(3, np.nan)
 # Columns that must stay finite (time .. torque); the demand and the rest may be NaN.
-_FINITE_CHECK_END = 1 + 3 * 7
+_FINITE_CHECK_END = tsc.FINITE_REQUIRED_END

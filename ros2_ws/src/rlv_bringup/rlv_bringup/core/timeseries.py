@@ -53,7 +53,13 @@ STANDARD_COLUMNS = (
     + POSITION_COLUMNS + VELOCITY_COLUMNS
 )
 
-# The columns a CSV must have to be summarised (issue #3 item 4).
+# Positions in STANDARD_COLUMNS of the first attitude and first attitude-command column, and
+# the end of the leading block t .. torque that every step of the closed loop fills.
+ATTITUDE_START = STANDARD_COLUMNS.index(ATTITUDE_COLUMNS[0])
+COMMAND_START = STANDARD_COLUMNS.index(COMMAND_COLUMNS[0])
+FINITE_REQUIRED_END = STANDARD_COLUMNS.index(TORQUE_COLUMNS[-1]) + 1
+
+# The columns a CSV must have to be summarised.
 REQUIRED_COLUMNS = (
     TIME_COLUMNS + ATTITUDE_COLUMNS + RATE_COLUMNS + COMMAND_COLUMNS + RATE_COMMAND_COLUMNS
     + TORQUE_COLUMNS

@@ -12,7 +12,7 @@ Assumptions: the translational terms of eq. (1) are dropped into Delta f (assump
 Sec. II) and the Earth's rotation is neglected (assumption 2).
 
 Note ``J0^-1 Phi J0 omega = -J0^-1 (omega x J0 omega)``, the gyroscopic term of eq. (1)
-(design notes, sec. 2).
+(``Phi(omega) v = v x omega``, so ``Phi J0 omega = -(omega x J0 omega)``).
 """
 import math
 

@@ -20,7 +20,8 @@ y right, z down):
 
 (conventional p = wx, q = wz, r = -wy, yaw moment N = -My; lift along the wind y axis,
 drag against the air velocity, side force along body z). These are the moment terms of
-eq. (1), read as in the design notes (errata of eq. (1)), with c for the pitch channel.
+eq. (1), read as in docs/errata.md (the printed terms lack beta and garble the pitch
+term), with c for the pitch channel.
 
 ``C_m,eff`` is the pitching moment the plant sees (``pitch_trim.mode`` of the vehicle file):
 ``schedule``: ``Cm(alpha, M) - (1 - f) Cm_trim(M)`` with ``Cm_trim`` = Cm on the trim

@@ -4,7 +4,7 @@ Executive summary
 -----------------
 At step k the raw command is
 
-* ``alpha_raw = alpha_schedule(Mach_k)`` (design notes' Mach corridor),
+* ``alpha_raw = alpha_schedule(Mach_k)`` (the Mach corridor of docs/guidance.md),
 * ``beta_raw = beta_d`` (0 by default),
 * ``gamma_raw``: the Euler roll (pitch-yaw-roll order of docs/architecture.md) of the
   attitude that has ``alpha_raw``, ``beta_raw`` and the bank ``bank_schedule(t_k)`` for the

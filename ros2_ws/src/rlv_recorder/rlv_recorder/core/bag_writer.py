@@ -3,7 +3,7 @@
 Executive summary
 -----------------
 `BagWriter` turns ``(topic, log_time, cdr_bytes)`` into what ``ros2 bag info/play DIR``
-expects (docs/recording.md, DESIGN-NOTES sec. 5):
+expects (docs/recording.md):
 
 - ``DIR/DIR_0.mcap``: header profile ``ros2``; one schema per type, encoding ``ros2msg``,
   holding the full definition (`msg_definitions.full_definition`); one channel per topic,
