@@ -10,7 +10,7 @@ file                content (paper figure)
 =================== ===================================================================
 trajectory.png      altitude vs launch-frame horizontal distance, altitude, Mach, q (Fig. 4)
 attitude.png        alpha, beta, gamma against the guidance command (Fig. 5)
-tracking_error.png  Omega - Omega_d per axis (Fig. 6)
+tracking_error.png  Omega - Omega_d per axis (Fig. 6), and |Omega - Omega_d| on a log scale
 rates.png           body rates wx, wy, wz and the rate command omega_c (Fig. 7)
 torque.png          control torque M (saturated), its demand and the limit (Fig. 8)
 velocity.png        speed, flight-path angle, body-frame velocity components (Fig. 9)
@@ -19,6 +19,11 @@ observer_inner.png  Delta d estimate against the truth of eq. (3)
 =================== ===================================================================
 
 `plot_comparison` overlays several runs (e.g. proposed against compared, Figs. 5-6).
+
+The tracking errors span four decades: degrees during the initial transient (the initial
+sideslip alone is 2.05 deg), hundredths of a degree after it. On a linear axis scaled by the
+transient, the rest of the flight (the manoeuvre included) is a flat line, so every error
+figure also shows |error| on a logarithmic axis, where both parts are readable.
 """
 import math
 import os
@@ -37,6 +42,9 @@ DPI = 110
 ATTITUDE_LABELS = (r'$\alpha$', r'$\beta$', r'$\gamma$')
 RATE_LABELS = (r'$\omega_x$ (roll)', r'$\omega_y$ (yaw)', r'$\omega_z$ (pitch)')
 AXIS_LABELS = ('x', 'y', 'z')
+# Decades shown below the peak on a log |error| axis: enough for the tracking after the
+# transient (1e-4 .. 1e-2 deg against a peak of ~1 deg) without the zero crossings' spikes.
+LOG_ERROR_DECADES = 5
 
 
 def _save(fig, outdir, name):
@@ -100,15 +108,37 @@ def _tracking_error_deg(series):
     return errors * DEG
 
 
+def _log_magnitude_axis(ax, label):
+    """A log-scale |error| axis (zeros are left out of the log scale, not clipped)."""
+    ax.set_yscale('log')
+    ax.set_ylabel('|' + label + r' $-$ command| [deg]')
+    ax.grid(True, which='both', alpha=0.3)
+
+
+def _show_decades(ax, decades=LOG_ERROR_DECADES):
+    """Limit a log axis, once its curves are drawn, to `decades` below its top."""
+    top = ax.get_ylim()[1]
+    if np.isfinite(top) and top > 0:
+        ax.set_ylim(top / 10.0 ** decades, top)
+
+
 def plot_tracking_error(series, outdir, title):
-    """Fig. 6: attitude tracking errors."""
-    fig, axes = _three_axes(title)
+    """Fig. 6: attitude tracking errors, signed (left) and |error| on a log scale (right)."""
+    fig, axes = plt.subplots(3, 2, figsize=(12.0, 7.0), sharex=True)
+    fig.suptitle(title)
     t = series['t']
     errors = _tracking_error_deg(series)
-    for j, (ax, label) in enumerate(zip(axes, ATTITUDE_LABELS)):
-        ax.plot(t, errors[:, j], lw=1.0)
-        ax.set_ylabel(label + r' $-$ command [deg]')
-        ax.grid(True, alpha=0.3)
+    for j, label in enumerate(ATTITUDE_LABELS):
+        axes[j, 0].plot(t, errors[:, j], lw=1.0)
+        axes[j, 0].set_ylabel(label + r' $-$ command [deg]')
+        axes[j, 0].grid(True, alpha=0.3)
+        axes[j, 1].plot(t, np.abs(errors[:, j]), lw=0.8)
+        _log_magnitude_axis(axes[j, 1], label)
+        _show_decades(axes[j, 1])
+    axes[0, 0].set_title('error')
+    axes[0, 1].set_title('|error|, log scale (the flight after the transient)')
+    for ax in axes[-1]:
+        ax.set_xlabel('t [s]')
     return _save(fig, outdir, 'tracking_error.png')
 
 
@@ -233,6 +263,8 @@ def plot_run(series, outdir, label='', torque_limit=None):
 def plot_comparison(series_by_label, outdir, name='comparison', title=''):
     """Overlay the attitude and tracking errors of several runs (Figs. 5-6 style).
 
+    Three columns: attitude against the command, the signed error, |error| on a log scale.
+
     Parameters
     ----------
     series_by_label : dict
@@ -241,23 +273,28 @@ def plot_comparison(series_by_label, outdir, name='comparison', title=''):
     if not series_by_label:
         raise ValueError('plot_comparison needs at least one run')
     os.makedirs(outdir, exist_ok=True)
-    fig, axes = plt.subplots(3, 2, figsize=(12.0, 7.5), sharex=True)
+    fig, axes = plt.subplots(3, 3, figsize=(16.0, 7.5), sharex=True)
     fig.suptitle(title or 'attitude tracking: ' + ', '.join(series_by_label))
     first = next(iter(series_by_label.values()))
     for j, (command, label) in enumerate(zip(tsc.COMMAND_COLUMNS, ATTITUDE_LABELS)):
         axes[j, 0].plot(first['t'], first[command] * DEG, 'k--', lw=1.0, label='command')
         axes[j, 0].set_ylabel(label + ' [deg]')
         axes[j, 1].set_ylabel(label + r' $-$ command [deg]')
+        _log_magnitude_axis(axes[j, 2], label)
     for run_label, series in series_by_label.items():
         t = series['t']
         errors = _tracking_error_deg(series)
         for j, column in enumerate(tsc.ATTITUDE_COLUMNS):
             axes[j, 0].plot(t, series[column] * DEG, lw=1.0, label=run_label)
             axes[j, 1].plot(t, errors[:, j], lw=0.8, label=run_label)
-    for ax in axes.flat:
+            axes[j, 2].plot(t, np.abs(errors[:, j]), lw=0.6, label=run_label, alpha=0.85)
+    for ax in axes[:, :2].flat:
         ax.grid(True, alpha=0.3)
-    axes[-1, 0].set_xlabel('t [s]')
-    axes[-1, 1].set_xlabel('t [s]')
+    for ax in axes[:, 2]:
+        _show_decades(ax)
+    for ax in axes[-1]:
+        ax.set_xlabel('t [s]')
+    axes[0, 2].set_title('|error|, log scale')
     axes[0, 0].legend(loc='best', fontsize='small')
     axes[0, 1].legend(loc='best', fontsize='small')
     return _save(fig, outdir, f'{name}.png')
