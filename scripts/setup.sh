@@ -15,7 +15,7 @@ filter_pip_noise() { grep -v -E "^WARNING: Location '.*' is ignored" || true; }
 req_hash=$(sha256sum requirements.txt | cut -d' ' -f1)
 package_hash() {
   find "$1" -type f \( -name '*.py' -o -name '*.xml' -o -name '*.cfg' -o -name '*.yaml' \
-    -o -name '*.csv' -o -name '*.npz' -o -name '*.json' -o -path '*/resource/*' \) \
+    -o -name '*.csv' -o -name '*.npz' -o -name '*.json' -o -name '*.in' -o -path '*/resource/*' \) \
     -not -path '*/__pycache__/*' -not -path '*/build/*' -not -path '*.egg-info/*' -print0 \
     | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1
 }

@@ -2,7 +2,8 @@
 
 Usage::
 
-    python -m rlv_analysis.make_results [--out-dir docs] [--duration 500] [--quick]
+    python -m rlv_analysis.make_results [--out-dir docs] [--duration 500] [--quiet]
+        [--report-only]
 
 Runs the three scenarios (proposed, steso, compared) with both gain sets (paper, theory) for
 the full flight, plus sensitivity runs of the proposed scenario with other actuator limits
@@ -15,12 +16,16 @@ open loop on the proposed flights (same-flight observer comparison), then writes
 * ``docs/figures/``: the figures of the proposed/paper run (Figs. 4-9 and the observers), the
   comparison of the three scenarios for each gain set, and the observers of the STESO runs.
 
-Nothing in the report is typed by hand: every number comes from the summaries.
+Nothing in the report is typed by hand: every number comes from the summaries. The prose is
+the template ``rlv_analysis/templates/results.md.in`` (package data): named sections with
+``${name}`` placeholders, filled here; ``--report-only`` refills it from the stored summaries.
 """
 import argparse
 import datetime
+import importlib.resources
 import os
 import platform
+import string
 import sys
 import textwrap
 
@@ -40,6 +45,13 @@ PAPER = {  # Mu et al. 2019: Table 4 and the text of Sec. V around Figs. 5-9
 SCENARIO_ORDER = ('proposed', 'steso', 'compared')
 GAIN_ORDER = ('paper', 'theory')
 SENSITIVITY_LIMITS_NM = (5.0e5, 1.0e6, 2.0e6)
+TEMPLATE = 'results.md.in'  # the report's prose, in rlv_analysis/templates/
+SECTION_MARK = '%% section '
+COMMENT_MARK = '%%'
+REPORT_COLUMNS = 95  # the discussion's bullets are re-wrapped to this width after filling
+# Largest step-to-step change of the torque after the transient, as a fraction of the limit,
+# that the report still calls free of chattering.
+CHATTER_FRACTION = 0.05
 
 
 def _fmt(value, digits=3):
@@ -250,18 +262,52 @@ def _axis_of_max(per_axis):
     return max(items)[1] if items else None
 
 
-def _p_sideslip(prop):
-    return f"""- **Initial sideslip error dominates Table 4's beta.**
-  The paper's initial attitude has
-  beta = -2.0498 deg and the guidance commands beta_d = 0 from t = 0 (Sec. V); every run here
-  therefore starts with that beta error, and the whole-run maximum of beta is
-  {_fmt(prop['max_abs_attitude_error_deg']['beta'])} deg for proposed / paper. The paper's
-  0.18 deg cannot include its own initial condition; compare it with the *after-convergence*
-  row instead ({_fmt(prop['max_abs_attitude_error_after_convergence_deg']['beta'])} deg here).
-"""
+def load_template(text=None):
+    """{section: string.Template} of the report template (`TEMPLATE`, package data).
+
+    A line ``%% section NAME`` starts a section; other lines starting with ``%%`` are
+    comments. ``text`` replaces the installed template (tests).
+    """
+    if text is None:
+        text = importlib.resources.files(__package__).joinpath(
+            'templates', TEMPLATE).read_text(encoding='utf-8')
+    sections, name = {}, None
+    for line in text.splitlines():
+        if line.startswith(SECTION_MARK):
+            name = line[len(SECTION_MARK):].strip()
+            sections[name] = []
+        elif line.startswith(COMMENT_MARK):
+            continue
+        elif name is not None:
+            sections[name].append(line)
+    return {name: string.Template('\n'.join(lines) + '\n') for name, lines in sections.items()}
 
 
-def _p_torque(prop):
+def _fill(template, section, **values):
+    """Section `section` with its placeholders filled (every one must be given)."""
+    return template[section].substitute(values)
+
+
+def _phrase(template, section, **values):
+    """A filled section used inside a sentence: surrounding whitespace removed."""
+    return _fill(template, section, **values).strip()
+
+
+def _p_sideslip(template, prop):
+    return _fill(template, 'sideslip',
+                 beta_whole=_fmt(prop['max_abs_attitude_error_deg']['beta']),
+                 beta_after=_fmt(prop['max_abs_attitude_error_after_convergence_deg']['beta']))
+
+
+def _chatter_phrase(template, step, worst_limit):
+    """Whether the torque after the transient changes by less than 5 % of the limit a step."""
+    if step is not None and worst_limit and step < CHATTER_FRACTION * worst_limit:
+        return _phrase(template, 'no_chattering', step=_fmt(step),
+                       step_percent=f'{100 * step / worst_limit:.2g}')
+    return _phrase(template, 'chattering', step=_fmt(step))
+
+
+def _p_torque(template, prop):
     torque = prop['torque']
     demand = torque['max_abs_demand_Nm'] or {}
     limit = torque['limit_Nm'] or {}
@@ -272,279 +318,150 @@ def _p_torque(prop):
     worst_after = _worst(after)
     below = ('i.e. below' if worst_after is not None and worst_after < PAPER['max_torque_Nm']
              else 'i.e. NOT below')
-    chatter = ('changes by at most {} N m from one step to the next ({:.2g} % of the limit): no '
-               'step-to-step chattering'.format(_fmt(step), 100 * step / worst_limit)
-               if step is not None and worst_limit and step < 0.05 * worst_limit else
-               'changes by up to {} N m from one step to the next: it chatters'.format(
-                   _fmt(step)))
-    return f"""- **Actuator limit and torque.**
-  The paper reports a peak torque below 4e5 N m and gives
-  no limit; the files ship {_fmt(limit.get('y'))} N m per axis (docs/scenarios.md, limit
-  sweep). The super-twisting laws are discretised implicitly and the outer rate command is
-  rate- and acceleration-limited with anti-windup (docs/controllers.md). Proposed / paper: peak
-  unsaturated demand {_fmt(demand.get(axis))} N m on axis {axis} (demand / limit
-  {_fmt(torque['demand_over_limit'][axis] if axis else None)}), applied peak
-  {_fmt(_worst(prop['max_abs_torque_Nm']))} N m; an axis is at the limit for
-  {_fmt(torque['saturated_time_s'])} s in all, the last time at t =
-  {_fmt(torque['last_saturated_t_s'])} s. After the initial transient (t >=
-  {_fmt(torque['after_transient_from_s'])} s, both loops converged) the applied torque peaks
-  at ({', '.join(_fmt(after.get(a)) for a in 'xyz')}) N m on (x, y, z), {below} the
-  paper's 4e5 N m, and {chatter} (figures/torque.png).
-"""
+    return _fill(
+        template, 'torque', limit_y=_fmt(limit.get('y')), peak_demand=_fmt(demand.get(axis)),
+        demand_axis=axis,
+        demand_over_limit=_fmt(torque['demand_over_limit'][axis] if axis else None),
+        peak_applied=_fmt(_worst(prop['max_abs_torque_Nm'])),
+        saturated_time=_fmt(torque['saturated_time_s']),
+        last_saturated_t=_fmt(torque['last_saturated_t_s']),
+        transient_end=_fmt(torque['after_transient_from_s']),
+        after_transient_xyz=', '.join(_fmt(after.get(a)) for a in 'xyz'), below=below,
+        chatter=_chatter_phrase(template, step, worst_limit))
 
 
-def _p_sensitivity(sensitivity, prop):
-    parts = []
-    for limit, summ in sorted(sensitivity.items()):
-        errors = summ['max_abs_attitude_error_after_convergence_deg']
-        worst = _worst(errors)
-        parts.append(f"{_fmt(limit)} N m: **{summ['status']}**, worst after-convergence error "
-                     f"{_fmt(worst)} deg, saturated {_fmt(summ['torque']['saturated_time_s'])} "
-                     f"s, outer convergence {_fmt(summ['convergence_time_s']['outer'])} s")
-    shipped = prop['torque']['limit_Nm']['y']
-    return f"""- **Sensitivity to the actuator limit.**
-  The limit is changed in the plant and the inner
-  controller, and the outer acceleration limit is rescaled with it
-  (`scenarios.with_torque_limit`: acceleration_limit J0 / torque_limit kept at its shipped
-  fraction, so a larger actuator also gets a faster command). {'; '.join(parts)}; shipped
-  {_fmt(shipped)} N m: worst after-convergence error
-  {_fmt(_worst(prop['max_abs_attitude_error_after_convergence_deg']))} deg.
-"""
+def _p_sensitivity(template, sensitivity, prop):
+    cases = [_phrase(template, 'sensitivity_case', limit=_fmt(limit), status=summ['status'],
+                     worst=_fmt(_worst(summ['max_abs_attitude_error_after_convergence_deg'])),
+                     saturated=_fmt(summ['torque']['saturated_time_s']),
+                     outer=_fmt(summ['convergence_time_s']['outer']))
+             for limit, summ in sorted(sensitivity.items())]
+    return _fill(template, 'sensitivity', cases='; '.join(cases),
+                 shipped=_fmt(prop['torque']['limit_Nm']['y']),
+                 shipped_worst=_fmt(_worst(prop['max_abs_attitude_error_after_convergence_deg'])))
 
 
-def _p_theory(summaries):
+def _p_theory(template, summaries):
     prop_p, prop_t = summaries[('proposed', 'paper')], summaries[('proposed', 'theory')]
     steso_t = summaries[('steso', 'theory')]
     comp_p, comp_t = summaries[('compared', 'paper')], summaries[('compared', 'theory')]
     same = comp_p['max_abs_attitude_error_deg'] == comp_t['max_abs_attitude_error_deg']
     relation = ('so its paper and theory columns are identical' if same else
                 'yet its paper and theory columns differ (check the gain files)')
-    return f"""- **Theory-consistent gains (gamma = 0.5).** Proposed / theory ends
-  **{prop_t['status']}**, steso / theory **{steso_t['status']}**. Whole-run alpha and gamma
-  maxima (Table 4) are {_fmt(prop_t['max_abs_attitude_error_deg']['alpha'])} and
-  {_fmt(prop_t['max_abs_attitude_error_deg']['gamma'])} deg against
-  {_fmt(prop_p['max_abs_attitude_error_deg']['alpha'])} and
-  {_fmt(prop_p['max_abs_attitude_error_deg']['gamma'])} deg with the printed gamma = 1.5; the
-  peak demand / limit is {_fmt(_worst(prop_t['torque']['demand_over_limit']))} (paper gains:
-  {_fmt(_worst(prop_p['torque']['demand_over_limit']))}), with
-  {_fmt(prop_t['torque']['saturated_time_s'])} s saturated (paper gains:
-  {_fmt(prop_p['torque']['saturated_time_s'])} s). The compared law has no gamma, {relation}.
-"""
+    return _fill(
+        template, 'theory', proposed_status=prop_t['status'], steso_status=steso_t['status'],
+        theory_alpha=_fmt(prop_t['max_abs_attitude_error_deg']['alpha']),
+        theory_gamma=_fmt(prop_t['max_abs_attitude_error_deg']['gamma']),
+        paper_alpha=_fmt(prop_p['max_abs_attitude_error_deg']['alpha']),
+        paper_gamma=_fmt(prop_p['max_abs_attitude_error_deg']['gamma']),
+        theory_demand=_fmt(_worst(prop_t['torque']['demand_over_limit'])),
+        paper_demand=_fmt(_worst(prop_p['torque']['demand_over_limit'])),
+        theory_saturated=_fmt(prop_t['torque']['saturated_time_s']),
+        paper_saturated=_fmt(prop_p['torque']['saturated_time_s']), relation=relation)
 
 
-def _p_compared(summaries):
+def _p_compared(template, summaries):
     prop, comp = summaries[('proposed', 'paper')], summaries[('compared', 'paper')]
     a_p, a_c = (prop['max_abs_attitude_error_deg']['alpha'],
                 comp['max_abs_attitude_error_deg']['alpha'])
-    order = 'smaller' if a_p < a_c else 'larger'
-    return f"""- **Compared controller.**
-  [1] is not available; the compared law is the proposed law
-  without the fast-terminal integral (rlv_controller/core/compared.py) with the same gains,
-  limits, disturbance compensation and anti-windup, fed by the STESO. It is not weakened on
-  purpose. Its whole-run alpha error is {_fmt(a_c)} deg against {_fmt(a_p)} deg for the
-  proposed scenario: the proposed scenario's error is {order} here, and the paper's gap
-  (1.028 vs 7.2 deg)
-  is not reproduced, which depends on [1].
-"""
+    return _fill(template, 'compared', compared_alpha=_fmt(a_c), proposed_alpha=_fmt(a_p),
+                 order='smaller' if a_p < a_c else 'larger')
 
 
-def _p_convergence(prop):
+def _p_convergence(template, prop):
     outer, inner = prop['convergence']['outer'], prop['convergence']['inner']
     inner_peak = inner.get('peak_deg_s')
-    never_left = (inner_peak is not None and inner_peak <= inner['band_deg_s'])
-    if never_left:
-        inner_text = f"""The inner rate-error norm peaks at {_fmt(inner_peak)} deg/s (t =
-  {_fmt(inner['peak_t_s'])} s), inside its {_fmt(inner['band_deg_s'])} deg/s band from
-  t = 0: the rate command starts from 0 and is rate- and acceleration-limited, so the inner
-  loop follows it closely from the first step, and `convergence inner` =
-  {_fmt(inner['converged_s'])} s is true by the definition but says nothing about a
-  transient."""
-    else:
-        inner_text = f"""The inner rate-error norm peaks at {_fmt(inner_peak)} deg/s (t =
-  {_fmt(inner['peak_t_s'])} s) and enters its {_fmt(inner['band_deg_s'])} deg/s band at
-  {_fmt(inner['converged_s'])} s."""
-    return f"""- **Convergence times**
-  (definitions: docs/summary-schema.md; the paper does not define
-  its 1.6 s / 1.8 s). Proposed / paper: the attitude-error norm enters the
-  {_fmt(outer['band_deg'])} deg band for good (5 s hold) at {_fmt(outer['converged_s'])} s
-  (paper: 1.6 s). {inner_text} The peak-relative figure (below 10 % of the error's own
-  peak, held 5 s) is {_fmt(outer['below_fraction_of_peak_s'])} s for the outer loop and
-  {_fmt(inner['below_fraction_of_peak_s'])} s for the inner loop (paper: 1.6 s, 1.8 s). The
-  rate command that removes the initial sideslip is rate- and acceleration-limited (peak yaw
-  rate {_fmt(prop['peak_rate_deg_s']['wy'])} deg/s, limit 20 deg/s); the sensitivity runs
-  show how the outer time changes when the acceleration limit scales with the actuator.
-"""
+    within_band = inner_peak is not None and inner_peak <= inner['band_deg_s']
+    inner_text = _phrase(template, 'inner_within_band' if within_band else 'inner_enters_band',
+                         peak=_fmt(inner_peak), peak_t=_fmt(inner['peak_t_s']),
+                         band=_fmt(inner['band_deg_s']), converged=_fmt(inner['converged_s']))
+    return _fill(template, 'convergence', outer_band=_fmt(outer['band_deg']),
+                 outer_converged=_fmt(outer['converged_s']), inner_text=inner_text,
+                 outer_fraction=_fmt(outer['below_fraction_of_peak_s']),
+                 inner_fraction=_fmt(inner['below_fraction_of_peak_s']),
+                 peak_yaw_rate=_fmt(prop['peak_rate_deg_s']['wy']))
 
 
-def _p_peak_rates(prop):
+def _p_peak_rates(template, prop):
     rates = prop['peak_rate_deg_s']
-    return f"""- **Peak rates** (Fig. 7): ({', '.join(_fmt(rates[a]) for a in ('wx', 'wy', 'wz'))})
-  deg/s against the paper's (-24.18, 2.504, 4.859) deg/s. The roll rate comes from the bank
-  reversals of the guidance (docs/guidance.md), which are this project's choice; the
-  paper's trajectory and bank profile are unknown.
-"""
+    return _fill(template, 'peak_rates',
+                 rates=', '.join(_fmt(rates[a]) for a in ('wx', 'wy', 'wz')))
 
 
-def _p_observers(same_by_gains):
+def _lower_for_seso(seso, steso):
+    return 'lower' if seso < steso else 'not lower'
+
+
+def _p_observers(template, same_by_gains):
     same = same_by_gains.get('paper')
     if same is None:
         return ''
     err = same['errors']
-    after_seso = err['seso']['outer']['after_convergence']['max']
-    after_steso = err['steso']['outer']['after_convergence']['max']
-    inner_seso = err['seso']['inner']['after_convergence']['max']
-    inner_steso = err['steso']['inner']['after_convergence']['max']
-
-    rms = {kind: {loop: err[kind][loop]['after_convergence']['rms'] for loop in err[kind]}
-           for kind in err}
-
-    def word(a, b):
-        return 'lower' if a < b else 'not lower'
-    return f"""- **Observers on the same flight (the paper's Table 2 sense).** In closed loop each
-  observer flies its own flight; here both are replayed open loop on the signals of the
-  {same['flight']} flight (`closed_loop.replay_observers`; the SESO replay reproduces the
-  flight's own estimates exactly). After convergence (t >= {_fmt(same['after_s'])} s) the
-  maximum outer error is {_fmt(after_seso)} rad/s for the SESO and {_fmt(after_steso)} rad/s
-  for the STESO ({word(after_seso, after_steso)} for the SESO), the inner
-  {_fmt(inner_seso)} against {_fmt(inner_steso)} rad/s^2 ({word(inner_seso, inner_steso)}
-  for the SESO) on the worst axis; the RMS after convergence is {_fmt(rms['seso']['outer'])}
-  against {_fmt(rms['steso']['outer'])} rad/s (outer, {word(rms['seso']['outer'],
-  rms['steso']['outer'])} for the SESO) and {_fmt(rms['seso']['inner'])} against
-  {_fmt(rms['steso']['inner'])} rad/s^2 (inner, {word(rms['seso']['inner'],
-  rms['steso']['inner'])} for the SESO); per axis see the table above. The paper's Table 2
-  (SESO 0.1292, STESO -0.3081) is a SISO test with another
-  disturbance and is not comparable in magnitude.
-"""
+    after = {(kind, loop): err[kind][loop]['after_convergence']['max']
+             for kind in ('seso', 'steso') for loop in ('outer', 'inner')}
+    rms = {(kind, loop): err[kind][loop]['after_convergence']['rms']
+           for kind in ('seso', 'steso') for loop in ('outer', 'inner')}
+    return _fill(
+        template, 'observers', flight=same['flight'], after_s=_fmt(same['after_s']),
+        outer_seso=_fmt(after[('seso', 'outer')]), outer_steso=_fmt(after[('steso', 'outer')]),
+        outer_word=_lower_for_seso(after[('seso', 'outer')], after[('steso', 'outer')]),
+        inner_seso=_fmt(after[('seso', 'inner')]), inner_steso=_fmt(after[('steso', 'inner')]),
+        inner_word=_lower_for_seso(after[('seso', 'inner')], after[('steso', 'inner')]),
+        rms_outer_seso=_fmt(rms[('seso', 'outer')]), rms_outer_steso=_fmt(rms[('steso', 'outer')]),
+        rms_outer_word=_lower_for_seso(rms[('seso', 'outer')], rms[('steso', 'outer')]),
+        rms_inner_seso=_fmt(rms[('seso', 'inner')]), rms_inner_steso=_fmt(rms[('steso', 'inner')]),
+        rms_inner_word=_lower_for_seso(rms[('seso', 'inner')], rms[('steso', 'inner')]))
 
 
-def _reflow(paragraphs):
-    """Re-wrap generated bullets (numbers of any length) to 95 columns."""
-    out = []
-    for bullet in paragraphs.split('\n- '):
-        text = ' '.join(bullet.split())
-        text = text[2:] if text.startswith('- ') else text
-        out.append(textwrap.fill(text, width=95, initial_indent='- ',
-                                 subsequent_indent='  ', break_on_hyphens=False))
-    return '\n'.join(out) + '\n'
+def _reflow(bullet):
+    """Re-wrap one filled bullet (numbers of any length) to `REPORT_COLUMNS` columns."""
+    text = ' '.join(bullet.split())
+    text = text[2:] if text.startswith('- ') else text
+    return textwrap.fill(text, width=REPORT_COLUMNS, initial_indent='- ',
+                         subsequent_indent='  ', break_on_hyphens=False)
 
 
-def _discussion(summaries, sensitivity, same_by_gains):
+def _discussion(template, summaries, sensitivity, same_by_gains):
     prop = summaries[('proposed', 'paper')]
-    return ('## Discussion (differences from the paper and why)\n\n'
-            'Every number below is read from the runs of this report.\n\n'
-            + _reflow(_p_sideslip(prop) + _p_torque(prop) + _p_sensitivity(sensitivity, prop)
-            + _p_theory(summaries) + _p_compared(summaries) + _p_convergence(prop)
-            + _p_peak_rates(prop) + _p_observers(same_by_gains)
-            + """- **Trajectory, disturbance, guidance, aerodynamics**
-  are the documented choices of
-  docs/plant.md, docs/guidance.md and docs/scenarios.md (HORUS-2B data, US76, bank-reversal
-  guidance with the large manoeuvre at 77-150 s); the paper's own are unknown, so absolute
-  numbers can only be compared in order of magnitude.
-"""))
+    bullets = [_p_sideslip(template, prop), _p_torque(template, prop),
+               _p_sensitivity(template, sensitivity, prop), _p_theory(template, summaries),
+               _p_compared(template, summaries), _p_convergence(template, prop),
+               _p_peak_rates(template, prop), _p_observers(template, same_by_gains),
+               _fill(template, 'trajectory')]
+    return _fill(template, 'discussion',
+                 bullets='\n'.join(_reflow(bullet) for bullet in bullets if bullet))
 
 
-def speed_section(out_dir):
+def speed_section(template, out_dir):
     """The benchmark figures (``results/benchmark.json`` of benchmark_reference.sh --json)."""
     path = os.path.join(out_dir, 'results', 'benchmark.json')
     if not os.path.isfile(path):
-        return ('## Speed\n\nNo `results/benchmark.json`: run `scripts/benchmark_reference.sh '
-                '--json docs/results/benchmark.json`.\n')
+        return _fill(template, 'speed_missing')
     bench = summary_mod.read_summary(path)
     rows = '\n'.join(f"| {row['part']} | {_fmt(row['seconds'])} | {_fmt(row['us_per_step'])} | "
                      f"{100 * row['share']:.1f} % |" for row in bench['split'])
-    return f"""## Speed (scripts/benchmark_reference.sh, one core)
-
-{bench['steps']} steps in {_fmt(bench['wall_time_s'])} s: real-time factor
-**{_fmt(bench['real_time_factor'])}x** (target {_fmt(bench['target_real_time_factor'])}x).
-Cost split of a second, profiled run ({_fmt(bench['profiled_wall_time_s'])} s):
-
-| part | s | us/step | share |
-|---|---|---|---|
-{rows}
-
-The machine was shared with other work while measuring (2 cores): the figures are upper
-bounds of the cost, the split is what matters.
-"""
+    return _fill(template, 'speed', steps=bench['steps'], wall_time=_fmt(bench['wall_time_s']),
+                 real_time_factor=_fmt(bench['real_time_factor']),
+                 target_real_time_factor=_fmt(bench['target_real_time_factor']),
+                 profiled_wall_time=_fmt(bench['profiled_wall_time_s']), rows=rows)
 
 
-def write_report(out_dir, summaries, sensitivity, duration, same_by_gains):
-    """Write docs/results.md from the summaries."""
+def write_report(out_dir, summaries, sensitivity, duration, same_by_gains, template=None):
+    """Write docs/results.md: the template's ``report`` section filled from the summaries."""
+    template = template or load_template()
     prop = summaries[('proposed', 'paper')]
     now = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
-    text = f"""# Results: the reference closed loop against Mu et al. (2019)
-
-Generated by `python -m rlv_analysis.make_results` on {now} ({platform.python_version()},
-{platform.machine()}) from {len(summaries) + len(sensitivity)}
-runs of {duration:g} s each (dt = 0.01 s),
-configurations `rlv_bringup/config/paper.yaml` (Table 3 as printed, gamma = 1.5) and
-`theory.yaml` (gamma = 0.5, 0 < gamma < 1 as eqs. 21/39 require). Scenarios: proposed =
-super-twisting laws (24)/(41) + SESO, steso = same laws + STESO (42), compared = compared law
-+ STESO. Definitions of every figure: docs/summary-schema.md. The summaries are in
-docs/results/. Regenerate: `.venv/bin/python -m rlv_analysis.make_results`.
-
-## Table 4: maximum attitude tracking error over the whole run [deg]
-
-{table4(summaries)}
-
-## Convergence, rates, torques, observers
-
-{detail_table(summaries)}
-
-## Sensitivity: the actuator limit
-
-Proposed scenario, paper gains, the same limit per axis in the plant and the inner
-controller (the shipped files use {_fmt(prop['torque']['limit_Nm']['y'])} N m):
-
-{sensitivity_table(sensitivity, prop)}
-
-## Observers on the same flight (SESO against STESO)
-
-Both observer classes replayed open loop on the signals of the proposed flight of each gain
-set (the paper compares its observers on one disturbance, Table 2); estimate minus truth of
-Delta f (outer) and Delta d (inner); after convergence = from the outer convergence time on.
-
-{observer_table(same_by_gains)}
-
-![same-flight outer](figures/observers_same_flight_outer.png)
-![same-flight inner](figures/observers_same_flight_inner.png)
-
-{_discussion(summaries, sensitivity, same_by_gains)}
-## Wind-up under saturation
-
-The inner controller (rlv_controller, `anti_windup: true`) uses conditional integration:
-on a saturated axis the super-twisting state chi_omega and the surface integral of (39) are
-held when their increment would deepen the saturation. The outer controller limits its rate
-command (rate and acceleration limits, docs/controllers.md) and, while a limit is active,
-holds chi_Omega and its surface integral in the same way (`anti_windup: true`). The inner
-saturation itself is not signalled to the outer loop; the acceleration limit (half of the
-actuator's authority) keeps the inner loop off its limit after the initial transient:
-proposed / paper is saturated for {_fmt(prop['torque']['saturated_time_s'])} s in all, the
-last time at t = {_fmt(prop['torque']['last_saturated_t_s'])} s.
-
-{speed_section(out_dir)}
-## Figures
-
-Proposed scenario, paper gains (Figs. 4-9 of the paper and the observers):
-
-![trajectory](figures/trajectory.png)
-![attitude](figures/attitude.png)
-![tracking error](figures/tracking_error.png)
-![rates](figures/rates.png)
-![torque](figures/torque.png)
-![velocity](figures/velocity.png)
-![outer observer](figures/observer_outer.png)
-![inner observer](figures/observer_inner.png)
-
-Three scenarios side by side (Figs. 5-6 style):
-
-![comparison paper gains](figures/comparison_paper.png)
-![comparison theory gains](figures/comparison_theory.png)
-
-Observers of the STESO runs (paper gains):
-
-![steso outer](figures/steso/observer_outer.png)
-![steso inner](figures/steso/observer_inner.png)
-"""
+    text = _fill(
+        template, 'report', now=now, python_version=platform.python_version(),
+        machine=platform.machine(), run_count=len(summaries) + len(sensitivity),
+        duration=f'{duration:g}', table4=table4(summaries), detail_table=detail_table(summaries),
+        shipped_limit=_fmt(prop['torque']['limit_Nm']['y']),
+        sensitivity_table=sensitivity_table(sensitivity, prop),
+        observer_table=observer_table(same_by_gains),
+        discussion=_discussion(template, summaries, sensitivity, same_by_gains),
+        saturated_time=_fmt(prop['torque']['saturated_time_s']),
+        last_saturated_t=_fmt(prop['torque']['last_saturated_t_s']),
+        speed=speed_section(template, out_dir))
     with open(os.path.join(out_dir, 'results.md'), 'w', encoding='utf-8') as stream:
         stream.write(text)
 
