@@ -13,11 +13,9 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
-  <exec_depend>rlv_common</exec_depend>
   <exec_depend>rlv_dynamics</exec_depend>
   <exec_depend>rlv_guidance</exec_depend>
   <exec_depend>rlv_observer</exec_depend>
-  <exec_depend>rlv_controller</exec_depend>
   <exec_depend>rlv_bringup</exec_depend>
   <exec_depend>rlv_recorder</exec_depend>
   <!-- Also uses the PyPI package pyarrow (Parquet time series). -->
