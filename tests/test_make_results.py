@@ -1,4 +1,4 @@
-"""make_results' report: the template's prose filled from the stored summaries (no flights).
+"""The report of make_results (results_report): the template filled from stored summaries.
 
 `report_from_json` refills docs/results.md from docs/results/*.json; the checks read the
 numbers back from the JSON files themselves, so a placeholder wired to the wrong figure or
@@ -10,7 +10,7 @@ import re
 import shutil
 
 import pytest
-from rlv_analysis import make_results
+from rlv_analysis import results_report, results_tables
 
 DOCS = pathlib.Path(__file__).resolve().parent.parent / 'docs'
 
@@ -22,7 +22,7 @@ def out_dir(tmp_path):
 
 
 def _report(out_dir):
-    assert make_results.report_from_json(str(out_dir)) == 0
+    assert results_report.report_from_json(str(out_dir)) == 0
     return (out_dir / 'results.md').read_text(encoding='utf-8')
 
 
@@ -33,7 +33,7 @@ def _summary(out_dir, name):
 def test_every_placeholder_is_filled_and_every_section_used(out_dir):
     text = _report(out_dir)
     assert '${' not in text and '%%' not in text
-    sections = set(make_results.load_template())
+    sections = set(results_report.load_template())
     # The alternatives of one sentence are exclusive; every other section appears.
     assert {'report', 'discussion', 'sideslip', 'torque', 'sensitivity', 'theory', 'compared',
             'convergence', 'peak_rates', 'observers', 'trajectory', 'speed'} <= sections
@@ -41,7 +41,7 @@ def test_every_placeholder_is_filled_and_every_section_used(out_dir):
 
 def test_table4_and_prose_carry_the_summaries_numbers(out_dir):
     text = _report(out_dir)
-    fmt = make_results._fmt
+    fmt = results_tables.fmt
     prop = _summary(out_dir, 'proposed_paper')
     errors = prop['max_abs_attitude_error_deg']
     row = next(line for line in text.splitlines() if line.startswith('| alpha |'))
@@ -57,7 +57,7 @@ def test_discussion_bullets_are_wrapped_to_the_report_width(out_dir):
     discussion = text.split('## Discussion')[1].split('## Wind-up')[0]
     bullets = [line for line in discussion.splitlines() if line.startswith(('- ', '  '))]
     assert len([line for line in bullets if line.startswith('- ')]) == 9
-    assert max(len(line) for line in bullets) <= make_results.REPORT_COLUMNS
+    assert max(len(line) for line in bullets) <= results_report.REPORT_COLUMNS
 
 
 def test_optional_parts_follow_the_stored_files(out_dir):
@@ -70,7 +70,7 @@ def test_optional_parts_follow_the_stored_files(out_dir):
 
 
 def test_a_missing_value_is_an_error_not_a_blank():
-    template = make_results.load_template('%% section s\nvalue ${x}\n')
-    assert make_results._fill(template, 's', x='1') == 'value 1\n'
+    template = results_report.load_template('%% section s\nvalue ${x}\n')
+    assert results_report._fill(template, 's', x='1') == 'value 1\n'
     with pytest.raises(KeyError):
-        make_results._fill(template, 's')
+        results_report._fill(template, 's')
