@@ -21,7 +21,7 @@ filter_pip_noise() { grep -v -E "^WARNING: Location '.*' is ignored" || true; }
 req_hash=$(sha256sum requirements.txt | cut -d' ' -f1)
 package_hash() {
   find "$1" -type f \( -name '*.py' -o -name '*.xml' -o -name '*.cfg' -o -name '*.yaml' \
-    -o -name '*.csv' -o -name '*.npz' -o -name '*.json' -o -path '*/resource/*' \) \
+    -o -name '*.csv' -o -name '*.npz' -o -name '*.json' -o -name '*.in' -o -path '*/resource/*' \) \
     -not -path '*/__pycache__/*' -not -path '*/build/*' -not -path '*.egg-info/*' -print0 \
     | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1
 }
@@ -67,7 +67,7 @@ if [ ${#stale[@]} -gt 0 ]; then
     --force-reinstall "${stale[@]}" 2>&1 | filter_pip_noise
   rm -rf ros2_ws/src/*/build ros2_ws/src/*/*.egg-info
 fi
-AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder" \
+AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder, rlv_analysis" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }
 # Stamp the hashes taken BEFORE the install: a file edited meanwhile makes the next run reinstall.
 for p in "${stale[@]}"; do echo "${new_hash[$(basename "$p")]}" > "$stamp_dir/pkg-$(basename "$p")"; done

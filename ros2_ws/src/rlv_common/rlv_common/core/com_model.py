@@ -11,7 +11,8 @@ omega = [wx, wy, wz] (roll, yaw, pitch body rates).
 Assumptions: the translational terms of eq. (1) are dropped into Delta f (assumption 1 of
 Sec. II) and the Earth's rotation is neglected (assumption 2).
 
-``J0^-1 Phi J0 omega = -J0^-1 (omega x J0 omega)``: the gyroscopic term of eq. (1).
+``J0^-1 Phi J0 omega = -J0^-1 (omega x J0 omega)``: the gyroscopic term of eq. (1)
+(``Phi(omega) v = v x omega``, so ``Phi J0 omega = -(omega x J0 omega)``).
 
 This module is the one implementation of R and of the gyroscopic term. The functions of
 floats (:func:`kinematics_entries`, :func:`kinematics_rows`, :func:`kinematics_times`,
