@@ -13,6 +13,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rlv_common</exec_depend>
   <exec_depend>rlv_dynamics</exec_depend>
   <exec_depend>rlv_guidance</exec_depend>
   <exec_depend>rlv_observer</exec_depend>
