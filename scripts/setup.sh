@@ -37,8 +37,17 @@ for p in "${pkgs[@]}"; do
     stale+=("$p")
   fi
 done
+# Foxglove's MCAP reader stack (npm, pinned by tools/foxglove/package-lock.json): the tests
+# decode recorded bags with it. RLV_NO_NODE=1 skips it (those tests then fail, saying why).
+foxglove_dir=tools/foxglove
+npm_hash=$(sha256sum "$foxglove_dir/package-lock.json" | cut -d' ' -f1)
+npm_fresh() {
+  [ "${RLV_NO_NODE:-0}" = 1 ] && return 0
+  [ -d "$foxglove_dir/node_modules" ] && [ -f "$stamp_dir/npm-foxglove" ] \
+    && [ "$(cat "$stamp_dir/npm-foxglove")" = "$npm_hash" ]
+}
 if [ -f "$stamp_dir/requirements" ] && [ "$(cat "$stamp_dir/requirements")" = "$req_hash" ] \
-   && [ ${#stale[@]} -eq 0 ]; then
+   && [ ${#stale[@]} -eq 0 ] && npm_fresh; then
   [ "$quiet_if_fresh" = 1 ] || echo "setup: .venv is up to date ($RLV_VENV)"
   exit 0
 fi
@@ -60,6 +69,17 @@ if [ ${#stale[@]} -gt 0 ]; then
   "$RLV_VENV/bin/pip" install -q --disable-pip-version-check --no-deps --no-build-isolation \
     --force-reinstall "${stale[@]}" 2>&1 | filter_pip_noise
   rm -rf ros2_ws/src/*/build ros2_ws/src/*/*.egg-info
+fi
+if ! npm_fresh; then
+  if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+    echo "setup: error: node and npm (Node.js >= 18) are needed for $foxglove_dir" \
+      "(Foxglove's bag reader, used by the tests); install Node.js or set RLV_NO_NODE=1" >&2
+    exit 1
+  fi
+  echo "setup: installing Foxglove's MCAP reader stack ($foxglove_dir, npm ci)"
+  (cd "$foxglove_dir" && npm ci --no-audit --no-fund --loglevel=error) \
+    || { echo "setup: error: npm ci in $foxglove_dir failed" >&2; exit 1; }
+  echo "$npm_hash" > "$stamp_dir/npm-foxglove"
 fi
 AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }

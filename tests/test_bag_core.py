@@ -162,18 +162,29 @@ def test_type_hash_matches_rosbags_rihs01():
 def test_full_definition_lists_every_dependency_once():
     text = msg_definitions.full_definition('nav_msgs/msg/Odometry')
     deps = [line[5:] for line in text.splitlines() if line.startswith('MSG: ')]
+    # Named as the fields name them (``std_msgs/Header header``), as rosbag2 writes them.
     assert sorted(deps) == sorted({
-        'std_msgs/msg/Header', 'builtin_interfaces/msg/Time',
-        'geometry_msgs/msg/PoseWithCovariance', 'geometry_msgs/msg/Pose',
-        'geometry_msgs/msg/Point', 'geometry_msgs/msg/Quaternion',
-        'geometry_msgs/msg/TwistWithCovariance', 'geometry_msgs/msg/Twist',
-        'geometry_msgs/msg/Vector3'})
+        'std_msgs/Header', 'builtin_interfaces/Time',
+        'geometry_msgs/PoseWithCovariance', 'geometry_msgs/Pose',
+        'geometry_msgs/Point', 'geometry_msgs/Quaternion',
+        'geometry_msgs/TwistWithCovariance', 'geometry_msgs/Twist',
+        'geometry_msgs/Vector3'})
+    assert 'std_msgs/Header header' in text.splitlines()
     assert text.count('=' * 80 + '\nMSG: ') == len(deps)
     with pytest.raises(msg_definitions.MessageDefinitionError, match='NoSuchType'):
         msg_definitions.full_definition('geometry_msgs/msg/NoSuchType')
     assert msg_definitions.first_field_is_time('rosgraph_msgs/msg/Clock')
     assert msg_definitions.first_field_is_time(VECTOR)
     assert not msg_definitions.first_field_is_time('geometry_msgs/msg/Vector3')
+
+
+def test_normalise_definition_rewrites_only_the_long_dependency_lines():
+    text = msg_definitions.full_definition('nav_msgs/msg/Odometry')
+    long_form = text.replace('MSG: std_msgs/Header', 'MSG: std_msgs/msg/Header').replace(
+        'MSG: geometry_msgs/Pose\n', 'MSG: geometry_msgs/msg/Pose\n')
+    assert long_form != text
+    assert msg_definitions.normalise_definition(long_form) == text
+    assert msg_definitions.normalise_definition(text) == text
 
 
 def test_leading_stamp_reads_header_and_clock():

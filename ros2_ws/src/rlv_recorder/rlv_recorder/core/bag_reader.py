@@ -1,20 +1,24 @@
-"""Read a rosbag2 MCAP bag (directory or ``.mcap`` file), recovering truncated files.
+"""Read a rosbag2 MCAP bag (directory or ``.mcap`` file), checked, with damage recovery.
 
 Executive summary
 -----------------
 `BagReader` opens a bag directory (``metadata.yaml`` + ``*.mcap``), a directory holding only
-an ``.mcap`` (a recorder killed before writing metadata.yaml), or an ``.mcap`` file.
+an ``.mcap`` (a recorder killed before writing metadata.yaml), or an ``.mcap`` file, and
+checks every byte of it first (`mcap_check.check`: summary and data-section CRCs, else every
+chunk's CRC, its message index and the file's end).
 
-- Complete file (footer and summary present): the MCAP indexed reader (``SeekingReader``)
-  yields messages in log-time order (ties in file order), using the chunk indexes.
-- Truncated or damaged file (no footer/summary, e.g. after SIGKILL): the
-  ``NonSeekingReader`` path reads the records linearly and keeps every message of every
-  complete chunk up to the first incomplete or corrupt record. `status` is then
-  ``'recovered'`` and `recovery` says how many bytes and messages were usable.
+- Intact file: the MCAP indexed reader (``SeekingReader``) yields messages in log-time order
+  (ties in file order). `status` is ``'complete'``.
+- Damaged file (bytes flipped or zeroed, truncated, footer missing after a SIGKILL):
+  `DamagedBagError`, one line naming the file, the damaged chunk (number, byte offset, log
+  time span) and the way to recover, unless ``skip_damaged=True``: then the messages of
+  every intact chunk are read, `status` is ``'recovered'``, `damage` lists what was
+  skipped and `recovery` how many bytes and messages were usable.
 
 Errors are `BagError` subclasses whose messages name the path and the cause: `NotABagError`
-(no MCAP file / not MCAP / wrong profile), `CorruptBagError` (unreadable header, damaged chunk),
-`MissingTopicsError` (asked-for topics absent; ``.missing`` lists them).
+(no MCAP file / not MCAP / wrong profile), `CorruptBagError` (unreadable header, damaged
+chunk; `DamagedBagError` found by the check), `MissingTopicsError` (asked-for topics absent;
+``.missing`` lists them).
 """
 import glob
 import os
@@ -25,7 +29,7 @@ from mcap.reader import NonSeekingReader, SeekingReader
 from mcap.stream_reader import MAGIC_SIZE
 import yaml
 
-from . import qos_yaml
+from . import mcap_check, qos_yaml
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 MESSAGE_INDEX_OPCODE = 0x07
@@ -41,6 +45,18 @@ class NotABagError(BagError):
 
 class CorruptBagError(BagError):
     """The MCAP file is damaged beyond recovery."""
+
+
+RECOVERY_HINT = ('read the intact chunks with --skip-damaged, or rewrite the bag without the '
+                 'damage with scripts/bag_info.sh BAG --repair')
+
+
+class DamagedBagError(CorruptBagError):
+    """The check found damage (``damage`` lists it); the message is one line."""
+
+    def __init__(self, mcap_path, result):
+        self.damage = list(result.damage)
+        super().__init__(f'{result.summary_line(mcap_path)}; {RECOVERY_HINT}')
 
 
 class MissingTopicsError(BagError):
@@ -123,18 +139,27 @@ class BagReader:
     Attributes
     ----------
     status : str
-        ``'complete'`` (footer and summary) or ``'recovered'`` (read up to the damage).
+        ``'complete'`` (intact) or ``'recovered'`` (damaged; the intact chunks were read).
+    damage : list of mcap_check.Damage
+        What was skipped (empty for a complete bag).
     topics : dict of str to TopicInfo
     message_count : int
     start_time, end_time : int or None
         First and last log time [ns].
     recovery : dict or None
-        For recovered files: ``readable_bytes``, ``file_bytes``, ``error``.
+        For recovered files: ``readable_bytes``, ``file_bytes``, ``error`` (the one-line
+        description), ``damage`` (dicts), ``lost_messages`` (known from the summary, or None).
     metadata : dict or None
         The bag's metadata.yaml content, when present.
+
+    Parameters
+    ----------
+    path : str
+    skip_damaged : bool
+        Read the intact chunks of a damaged file instead of raising `DamagedBagError`.
     """
 
-    def __init__(self, path):
+    def __init__(self, path, skip_damaged=False):
         self.path = os.path.abspath(path)
         self.bag_dir, self.mcap_path = find_mcap(self.path)
         self.metadata = None
@@ -145,13 +170,19 @@ class BagReader:
         self.recovery = None
         self.topics = {}
         self._recovered = None
-        self._summary = self._try_summary()
-        if self._summary is not None:
+        checked = mcap_check.check(self.mcap_path)
+        self.damage = checked.damage
+        self._summary = self._try_summary() if checked.intact else None
+        if checked.intact and self._summary is not None:
             self.status = 'complete'
             self._index_from_summary()
+        elif not skip_damaged:
+            if not checked.damage:
+                checked.damage.append(mcap_check.Damage(0, 'the summary does not parse'))
+            raise DamagedBagError(self.mcap_path, checked)
         else:
             self.status = 'recovered'
-            self._recover()
+            self._recover(checked)
         starts = [t.first_log_time for t in self.topics.values() if t.count]
         ends = [t.last_log_time for t in self.topics.values() if t.count]
         self.start_time = min(starts) if starts else None
@@ -234,31 +265,36 @@ class BagReader:
                     if topic.last_log_time is None or high > topic.last_log_time:
                         topic.last_log_time = high
 
-    def _recover(self):
-        """Linear read up to the first incomplete/corrupt record (truncated file)."""
-        messages = []
-        error = 'the file ends without a footer (recorder killed or disk full?)'
-        with open(self.mcap_path, 'rb') as handle:
-            reader = NonSeekingReader(handle, validate_crcs=True)
-            iterator = reader.iter_messages(log_time_order=False)
-            position = 0
-            try:
-                for schema, channel, message in iterator:
-                    topic = self._topic_from_channel(schema, channel)
-                    messages.append(BagMessage(channel.topic, message.log_time,
-                                               message.publish_time, message.sequence,
-                                               message.data))
-                    position = handle.tell()
-                    _count(topic, message.log_time)
-            except Exception as exc:  # noqa: BLE001 -- truncation shows as many error kinds
-                error = f'{type(exc).__name__} {exc}'.strip()
-            position = max(position, 0)
-        # No complete chunk at all (killed within its first second) is still a bag: empty.
+    def _recover(self, checked):
+        """Topics and messages from the intact chunks found by the check (damaged file)."""
+        summary = self._try_summary()  # may still hold the channels of a damaged chunk
+        schemas = dict(summary.schemas) if summary else {}
+        channels = dict(summary.channels) if summary else {}
+        schemas.update(checked.schemas)
+        channels.update(checked.channels)
+        messages, unknown = [], 0
+        for record in checked.messages:
+            channel = channels.get(record.channel_id)
+            if channel is None:
+                unknown += 1
+                continue
+            topic = self._topic_from_channel(schemas.get(channel.schema_id), channel)
+            messages.append(BagMessage(channel.topic, record.log_time, record.publish_time,
+                                       record.sequence, record.data))
+            _count(topic, record.log_time)
+        for channel in channels.values():  # topics whose every chunk was lost still exist
+            self._topic_from_channel(schemas.get(channel.schema_id), channel)
         # Stable sort: log-time order, ties in file order (as the indexed reader).
         messages.sort(key=lambda m: m.log_time)
         self._recovered = messages
-        self.recovery = {'readable_bytes': position, 'file_bytes': self.file_bytes,
-                         'error': error}
+        lost = None
+        if summary is not None and summary.statistics is not None:
+            lost = summary.statistics.message_count - len(messages)
+        self.recovery = {
+            'readable_bytes': checked.readable_bytes, 'file_bytes': self.file_bytes,
+            'error': checked.summary_line(self.mcap_path) if checked.damage else '',
+            'damage': [d.as_dict() for d in checked.damage], 'lost_messages': lost,
+            'messages_of_unknown_channels': unknown}
 
     # -- queries ------------------------------------------------------------------------
     def require_topics(self, topics):
@@ -331,5 +367,6 @@ def _count(topic, log_time):
         topic.last_log_time = log_time
 
 
-__all__ = ['BagError', 'BagMessage', 'BagReader', 'CorruptBagError', 'MissingTopicsError',
+__all__ = ['BagError', 'BagMessage', 'BagReader', 'CorruptBagError', 'DamagedBagError',
+           'MissingTopicsError',
            'NotABagError', 'TopicInfo', 'find_mcap', 'load_metadata']

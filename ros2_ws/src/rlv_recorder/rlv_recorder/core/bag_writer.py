@@ -3,13 +3,15 @@
 Executive summary
 -----------------
 `BagWriter` turns ``(topic, log_time, cdr_bytes)`` into what ``ros2 bag info/play DIR``
-expects (docs/recording.md, DESIGN-NOTES sec. 5):
+expects (docs/recording.md):
 
 - ``DIR/DIR_0.mcap``: header profile ``ros2``; one schema per type, encoding ``ros2msg``,
   holding the full definition (`msg_definitions.full_definition`); one channel per topic,
   message encoding ``cdr``, channel metadata ``offered_qos_profiles`` (rosbag2 YAML, see
   `qos_yaml`) and ``topic_type_hash``; zstd chunks with message indexes; a summary with
-  statistics, chunk indexes and a ``rosbag2`` metadata record; a footer.
+  statistics, chunk indexes and a ``rosbag2`` metadata record; a footer. CRCs: every chunk,
+  the summary and the whole data section (``DataEnd.data_section_crc``), so that a reader
+  can check a file in one pass (`mcap_check`).
 - ``DIR/metadata.yaml``: ``rosbag2_bagfile_information`` version 8, written on `close`.
 
 Crash safety: a chunk is closed and flushed to the OS as soon as it holds ``chunk_bytes`` of
@@ -124,7 +126,8 @@ class BagWriter:
         # each followed by a flush of the stream.
         self._writer = Writer(self._stream, chunk_size=4 * self._chunk_bytes + 2**20,
                               compression=kinds[compression], index_types=IndexType.ALL,
-                              use_chunking=True, use_statistics=True, use_summary_offsets=True)
+                              use_chunking=True, use_statistics=True, use_summary_offsets=True,
+                              enable_data_crcs=True)
         self._writer.start(profile='ros2', library=LIBRARY)
         self._stream.flush()
         self._topics = {}

@@ -4,9 +4,13 @@ Executive summary
 -----------------
 A rosbag2 MCAP file stores, per schema, the complete text of the message definition: the
 ``.msg`` file of the type itself followed by every type it depends on (transitively), each
-introduced by a line of 80 ``=`` and ``MSG: pkg/msg/Type`` (MCAP ``ros2`` profile,
-rosbag2's ``LocalMessageDefinitionSource``). Readers such as ``mcap_ros2`` and ``rosbags``
-decode the messages from this text alone, without the ROS packages installed.
+introduced by a line of 80 ``=`` and ``MSG: pkg/Type`` (MCAP ``ros2`` profile, rosbag2's
+``LocalMessageDefinitionSource``). The dependency is named as the fields name it,
+``pkg/Type`` without ``/msg/``: Foxglove's parser (``@foxglove/rosmsg``, ``{ros2: true}``)
+resolves a field ``std_msgs/Header header`` only against ``MSG: std_msgs/Header`` and fails
+on ``MSG: std_msgs/msg/Header``; ``mcap_ros2`` and ``rosbags`` accept both. Readers decode the
+messages from this text alone, without the ROS packages installed. `dependency_header`
+writes the line; `normalise_definition` rewrites the long form of older bags.
 
 Inputs are the ``share/<pkg>/msg/<Type>.msg`` files of the ament prefixes
 (``AMENT_PREFIX_PATH``, else ``sys.prefix``). The RIHS01 type-description hash that rosbag2
@@ -112,6 +116,19 @@ def dependencies(type_name):
     return ordered
 
 
+def dependency_header(type_name):
+    """``MSG: pkg/Type`` for ``pkg/msg/Type`` (the form the fields and rosbag2 use)."""
+    return 'MSG: {}/{}'.format(*split_type_name(type_name))
+
+
+_LONG_HEADER = re.compile(r'^MSG: ([^/\s]+)/msg/([^/\s]+)[ \t]*$', re.MULTILINE)
+
+
+def normalise_definition(text):
+    """A ``ros2msg`` schema text with every ``MSG: pkg/msg/Type`` line as ``MSG: pkg/Type``."""
+    return _LONG_HEADER.sub(r'MSG: \1/\2', text)
+
+
 def full_definition(type_name):
     """The ``ros2msg`` schema text: the type's ``.msg`` then each dependency after a separator.
 
@@ -123,11 +140,11 @@ def full_definition(type_name):
     Returns
     -------
     str
-        ``<Type.msg>\\n====...====\\nMSG: dep/msg/Dep\\n<Dep.msg>...``
+        ``<Type.msg>\\n====...====\\nMSG: dep/Dep\\n<Dep.msg>...``
     """
     parts = [msg_text(type_name).rstrip('\n')]
     for dep in dependencies(type_name):
-        parts.append(f'{SEPARATOR}\nMSG: {dep}\n{msg_text(dep).rstrip(chr(10))}')
+        parts.append(f'{SEPARATOR}\n{dependency_header(dep)}\n{msg_text(dep).rstrip(chr(10))}')
     return '\n'.join(parts) + '\n'
 
 
