@@ -5,6 +5,10 @@ topic with the graph's QoS at a lockstep-like pace and reports what it published
 recorder's bag must hold exactly that, decoded by rosbags and mcap_ros2 to the published
 values. The 60 s flight runs at 500 steps/s (5x the 100 Hz graph load, about what the
 lockstep graph reaches) and is marked slow.
+
+No fixed sleeps: the publisher exits only once every reliable subscriber acknowledged every
+sample, so a recorder may be stopped as soon as it has exited; everything else waits on an
+event (ready file, matched file, file growth) with a generous outer timeout.
 """
 import json
 import signal
@@ -29,17 +33,26 @@ DT_NS = synthetic_publisher.DT_NS
 # enough (2000 steps = 4 s at 500 steps/s) for DDS to repair samples dropped at the
 # shared-memory transport while the recorder was descheduled.
 LOSSLESS_QOS = ('--data-depth', 2000, '--reliable-clock')
+EVENT_TIMEOUT_S = 120  # outer bound of every wait on an event (a loaded machine is slow)
+
+
+def wait_until(predicate, what, group, timeout=EVENT_TIMEOUT_S, alive=()):
+    """Poll ``predicate`` until true; fail naming ``what`` after ``timeout`` or when a
+    process of ``alive`` has ended."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        for proc in alive:
+            assert proc.poll() is None, f'{proc.name} ended while waiting for {what}\n' + \
+                group.logs()
+        assert time.monotonic() < deadline, f'no {what} within {timeout} s\n' + group.logs()
+        time.sleep(0.05)
 
 
 def start_recorder(group, bag, *extra, name='recorder'):
     ready = bag.parent / f'{bag.name}.ready'
     proc = group.start(name, python_module('rlv_recorder.recorder_node', bag,
                                            '--ready-file', ready, *extra))
-    deadline = time.monotonic() + 20
-    while not ready.exists():
-        assert proc.poll() is None, group.logs()
-        assert time.monotonic() < deadline, 'recorder not ready\n' + group.logs()
-        time.sleep(0.05)
+    wait_until(ready.exists, f'ready file of {name}', group, alive=[proc])
     return proc
 
 
@@ -81,8 +94,7 @@ def test_sixty_second_flight_at_graph_rate_loses_nothing(tmp_path, ros_domain_id
         recorder = start_recorder(group, bag)
         publisher, counts_file = run_publisher(group, tmp_path, steps, 500,
                                                extra=LOSSLESS_QOS)
-        assert group.wait(publisher, 120) == 0, group.logs()
-        time.sleep(0.5)
+        assert group.wait(publisher, 300) == 0, group.logs()
         group.interrupt(recorder)
         assert group.wait(recorder, 30) == 0, group.logs()
     published = json.loads(counts_file.read_text())
@@ -115,19 +127,18 @@ def test_sigterm_finalises_and_stop_after_clock(tmp_path, ros_domain_id):
                                                extra=LOSSLESS_QOS)
         # --matched-file: the recorder reports each topic's matched publishers (DDS).
         expected = len(synthetic_publisher.vector_topics()) + 2
-        deadline = time.monotonic() + 20
-        matched = {}
-        while time.monotonic() < deadline and not (
-                len(matched) == expected and set(matched.values()) == {1}):
-            time.sleep(0.1)
-            if matched_file.exists():
+
+        def all_matched():
+            try:
                 matched = json.loads(matched_file.read_text())
-        assert len(matched) == expected and set(matched.values()) == {1}, matched
-        assert group.wait(publisher, 60) == 0, group.logs()
-        assert group.wait(by_clock, 20) == 0, group.logs()
-        time.sleep(0.3)
+            except (OSError, ValueError):  # not written yet, or being replaced
+                return False
+            return len(matched) == expected and set(matched.values()) == {1}
+        wait_until(all_matched, 'one matched publisher per topic in --matched-file', group)
+        assert group.wait(publisher, EVENT_TIMEOUT_S) == 0, group.logs()
+        assert group.wait(by_clock, EVENT_TIMEOUT_S) == 0, group.logs()
         by_term.signal_group(signal.SIGTERM)
-        assert group.wait(by_term, 20) == 0, group.logs()
+        assert group.wait(by_term, EVENT_TIMEOUT_S) == 0, group.logs()
     published = json.loads(counts_file.read_text())
     term = bag_reader.BagReader(tmp_path / 'term')
     assert term.status == 'complete'
@@ -149,25 +160,28 @@ def test_sigkill_leaves_a_readable_bag_losing_at_most_the_last_chunk(tmp_path,
     with ProcessGroup() as group:
         recorder = start_recorder(group, bag)
         reference = start_recorder(group, tmp_path / 'reference', name='reference')
-        publisher, _ = run_publisher(group, tmp_path, 600, 100, subscribers=2,
+        publisher, _ = run_publisher(group, tmp_path, 1500, 100, subscribers=2,
                                      extra=LOSSLESS_QOS)
         mcap = bag / 'killed_0.mcap'
-        deadline = time.monotonic() + 60
-        while mcap.stat().st_size < 4096:  # the first chunk is on disk: data flows
-            assert time.monotonic() < deadline, 'no data recorded\n' + group.logs()
-            time.sleep(0.05)
-        time.sleep(2.5)
-        assert publisher.poll() is None, 'publisher ended before the kill\n' + group.logs()
+        sizes = {mcap.stat().st_size}
+
+        def chunks_on_disk(count=4):  # each closed chunk grows the file once
+            sizes.add(mcap.stat().st_size)
+            return len(sizes) > count
+        wait_until(chunks_on_disk, 'four chunks of the recorder to be killed', group,
+                   alive=[publisher])
         kill_ns = time.time_ns()
         recorder.signal_group(signal.SIGKILL)
-        group.wait(recorder, 10)
-        assert group.wait(publisher, 30) == 0, group.logs()
-        time.sleep(0.3)
+        group.wait(recorder, EVENT_TIMEOUT_S)
+        assert group.wait(publisher, EVENT_TIMEOUT_S) == 0, group.logs()
         group.interrupt(reference)
-        assert group.wait(reference, 30) == 0, group.logs()
+        assert group.wait(reference, EVENT_TIMEOUT_S) == 0, group.logs()
     clean_zombie_shm(shm_before)
     assert not (bag / 'metadata.yaml').exists()
-    reader = bag_reader.BagReader(bag)
+    # No footer: damaged; the intact chunks are read with skip_damaged (--skip-damaged).
+    with pytest.raises(bag_reader.DamagedBagError, match='killed_0.mcap is damaged'):
+        bag_reader.BagReader(bag)
+    reader = bag_reader.BagReader(bag, skip_damaged=True)
     assert reader.status == 'recovered'
     full = bag_reader.BagReader(tmp_path / 'reference')
     topic = '/rlv/state/attitude'

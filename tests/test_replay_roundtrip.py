@@ -1,14 +1,18 @@
 """Replay as a real process: record -> replay -> record is identical; renaming, filters,
-/clock, timing by log time, and clear errors for bad, truncated or incomplete input."""
+/clock, timing by log time, signals, and clear errors for bad, damaged or incomplete input.
+
+No fixed sleeps: the publisher and the replay exit only once their reliable subscribers
+acknowledged every message, and every wait has a generous outer timeout.
+"""
 import json
 import shutil
-import statistics
-import time
+import signal
 
 import pytest
 from rlv_recorder.core import bag_reader
 from ros_helpers import ProcessGroup, python_module
-from test_recorder_processes import LOSSLESS_QOS, run_publisher, start_recorder
+from test_recorder_processes import EVENT_TIMEOUT_S, LOSSLESS_QOS, run_publisher
+from test_recorder_processes import start_recorder, wait_until
 
 pytestmark = pytest.mark.integration
 
@@ -25,10 +29,9 @@ def original(tmp_path_factory):
     with ProcessGroup(env=env) as group:
         recorder = start_recorder(group, tmp_path / 'bag')
         publisher, counts = run_publisher(group, tmp_path, STEPS, 300, extra=LOSSLESS_QOS)
-        assert group.wait(publisher, 60) == 0, group.logs()
-        time.sleep(0.3)
+        assert group.wait(publisher, EVENT_TIMEOUT_S) == 0, group.logs()
         group.interrupt(recorder)
-        assert group.wait(recorder, 30) == 0, group.logs()
+        assert group.wait(recorder, EVENT_TIMEOUT_S) == 0, group.logs()
     published = json.loads(counts.read_text())
     reader = bag_reader.BagReader(tmp_path / 'bag')
     assert {n: i.count for n, i in reader.topics.items()} == published
@@ -41,10 +44,9 @@ def replay_and_record(tmp_path, bag, replay_args, record_args=(), name='copy'):
         recorder = start_recorder(group, target, *record_args)
         replay = group.start('replay', python_module(
             'rlv_recorder.replay_node', bag, '--wait-for-subscribers', 1, *replay_args))
-        assert group.wait(replay, 90) == 0, group.logs()
-        time.sleep(0.5)
+        assert group.wait(replay, EVENT_TIMEOUT_S) == 0, group.logs()
         group.interrupt(recorder)
-        assert group.wait(recorder, 30) == 0, group.logs()
+        assert group.wait(recorder, EVENT_TIMEOUT_S) == 0, group.logs()
     return bag_reader.BagReader(target)
 
 
@@ -88,14 +90,20 @@ def test_namespace_remap_filters_and_own_clock(tmp_path, ros_domain_id, original
 
 
 def test_rate_scales_the_recorded_timing(tmp_path, ros_domain_id, original):
-    """Recorded with wall-clock log times, the replay's spacing is the recorded one / rate."""
+    """The replay never publishes a message before its due time ``(t - t0) / rate``.
+
+    publish_time of the copy is the replay's own send time (DDS source timestamp). A replay
+    that ignored --rate 0.5 would send the 1 s of recorded time in 1 s, not in 2 s; a loaded
+    machine can only make it later. The 5 % allow for the instant between the schedule's
+    start and the first send.
+    """
     second = replay_and_record(tmp_path, original, ['--rate', 0.5, '--topics', '/clock',
                                                     '--start-offset', 2.0],
                                ['--log-time', 'wall'])
-    times = [m.log_time for m in second.messages(['/clock'])]
-    assert len(times) == STEPS - 200  # --start-offset 2 s skips the first 200 steps
-    spacing = statistics.median(b - a for a, b in zip(times, times[1:]))
-    assert 0.015 < spacing / 1e9 < 0.025  # 10 ms recorded / rate 0.5 = 20 ms
+    sent = [m.publish_time for m in second.messages(['/clock'])]
+    assert len(sent) == STEPS - 200  # --start-offset 2 s skips the first 200 steps
+    recorded = [m.log_time for m in bag_reader.BagReader(original).messages(['/clock'])][200:]
+    assert sent[-1] - sent[0] >= 0.95 * (recorded[-1] - recorded[0]) / 0.5
 
 
 def test_bad_input_ends_with_a_clear_message(tmp_path, ros_domain_id, original):
@@ -104,9 +112,19 @@ def test_bad_input_ends_with_a_clear_message(tmp_path, ros_domain_id, original):
     cut.mkdir()
     data = (original / 'bag_0.mcap').read_bytes()
     (cut / 'cut_0.mcap').write_bytes(data[:len(data) // 2])
+    flipped = tmp_path / 'flipped'
+    flipped.mkdir()
+    damaged = bytearray(data)
+    for offset in range(len(data) // 3, len(data) // 3 + 50):
+        damaged[offset] ^= 0xFF
+    (flipped / 'flipped_0.mcap').write_bytes(bytes(damaged))
     with ProcessGroup() as group:
         junk = group.start('junk', python_module('rlv_recorder.replay_node',
                                                  tmp_path / 'junk.mcap'))
+        bits = group.start('bits', python_module('rlv_recorder.replay_node', flipped,
+                                                 '--as-fast-as-possible'))
+        skipping = group.start('skipping', python_module(
+            'rlv_recorder.replay_node', flipped, '--as-fast-as-possible', '--skip-damaged'))
         missing = group.start('missing', python_module(
             'rlv_recorder.replay_node', original, '--topics', '/rlv/state/attitude',
             '/rlv/nope'))
@@ -114,14 +132,45 @@ def test_bad_input_ends_with_a_clear_message(tmp_path, ros_domain_id, original):
                                                        tmp_path / 'absent'))
         truncated = group.start('truncated', python_module(
             'rlv_recorder.replay_node', cut, '--as-fast-as-possible'))
-        for proc in (junk, missing, nothing):
-            assert group.wait(proc, 30) == 2, group.logs()
-        assert group.wait(truncated, 60) == 0, group.logs()
+        recovered = group.start('recovered', python_module(
+            'rlv_recorder.replay_node', cut, '--as-fast-as-possible', '--skip-damaged'))
+        for proc in (junk, missing, nothing, bits, truncated):
+            assert group.wait(proc, EVENT_TIMEOUT_S) == 2, group.logs()
+        for proc in (skipping, recovered):
+            assert group.wait(proc, EVENT_TIMEOUT_S) == 0, group.logs()
         assert 'not an MCAP file' in group.log(junk)
         assert 'no topic /rlv/nope' in group.log(missing)
         assert 'no bag at' in group.log(nothing)
+        for proc, name in ((bits, 'flipped_0.mcap'), (truncated, 'cut_0.mcap')):
+            lines = group.log(proc).strip().splitlines()
+            assert len(lines) == 1 and f'{name} is damaged: chunk ' in lines[0], lines
+            assert '--skip-damaged' in lines[0] and 'Traceback' not in group.log(proc)
         assert 'truncated' in group.log(truncated)
+        assert 'intact chunks' in group.log(skipping)
+        assert 'intact chunks' in group.log(recovered)
     shutil.rmtree(cut)
+
+
+@pytest.mark.parametrize('signum, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupted_replay_exits_130_or_143_without_traceback(tmp_path, ros_domain_id,
+                                                               original, signum, code):
+    """Ctrl-C / SIGTERM while publishing (a recorder is subscribed, reliable QoS)."""
+    with ProcessGroup() as group:
+        recorder = start_recorder(group, tmp_path / 'copy')
+        replay = group.start('replay', python_module(
+            'rlv_recorder.replay_node', original, '--rate', 0.05, '--clock',
+            '--wait-for-subscribers', 1))
+        wait_until(lambda: 'replay: playing' in group.log(replay), 'replay start', group,
+                   alive=[replay])
+        replay.signal_group(signum)
+        assert group.wait(replay, EVENT_TIMEOUT_S) == code, group.logs()
+        group.interrupt(recorder)
+        assert group.wait(recorder, EVENT_TIMEOUT_S) == 0, group.logs()
+    log = group.log(replay)
+    assert 'Traceback' not in log and 'Error' not in log, log
+    assert f'interrupted ({signal.Signals(signum).name})' in log
+    # What it said about --clock: the recorded /clock is replaced by its own.
+    assert f'instead of the {STEPS} recorded /clock messages' in log
 
 
 def test_topic_without_recorded_qos_is_replayed_with_an_offer_every_subscriber_accepts():

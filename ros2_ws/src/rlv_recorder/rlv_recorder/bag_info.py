@@ -1,18 +1,28 @@
-"""scripts/bag_info.sh BAG [--json] [--repair]: what a bag holds and whether it is complete.
+"""scripts/bag_info.sh BAG [--json] [--skip-damaged] [--repair]: what a bag holds, checked.
 
-Prints the storage, duration, start, message count and size, then per topic: type, count,
-mean rate and the offered QoS; for a truncated bag (recorder killed, disk full) how much was
-recovered (bytes readable and the messages of the complete chunks) and, when the recorder's
-``recorder_stats.json`` exists, how many messages it had received. ``--repair`` rewrites a
-truncated bag into a complete one (summary, footer, metadata.yaml); the original MCAP is
-kept as ``*.mcap.truncated``. Exit status: 0 complete, 1 recovered/truncated, 2 not a bag.
+Every byte of the bag is checked first (chunk, summary and data-section CRCs, message
+indexes, the file's end; `rlv_recorder.core.mcap_check`). A damaged bag (bytes flipped or
+zeroed, truncated, no footer after a killed recorder) is one line on stderr naming the file
+and the damaged chunk, exit 2. ``--skip-damaged`` describes the intact chunks instead (and
+what was skipped), exit 1. Otherwise it prints the storage, duration, start, message count
+and size, then per topic: type, count, mean rate and the offered QoS, and, when the
+recorder's ``recorder_stats.json`` exists, how many messages it had received.
+
+``--repair`` rewrites the bag complete and readable by every client: the messages of the
+intact chunks, a new summary, footer and metadata.yaml, and schemas whose dependency lines
+name types as ``MSG: pkg/Type`` (bags written before that fix said ``MSG: pkg/msg/Type``,
+which Foxglove cannot resolve). The original MCAP is kept beside it as ``*.mcap.truncated``
+(truncated file), ``*.mcap.damaged`` (damaged chunks) or ``*.mcap.orig`` (schemas only).
+
+Exit status: 0 complete, 1 shown with --skip-damaged but damaged, 2 damaged or not a bag.
 """
 import argparse
 import json
 import os
+import signal
 import sys
 
-from .core import bag_reader, bag_writer, qos_yaml
+from .core import bag_reader, bag_writer, msg_definitions, qos_yaml
 
 _RELIABILITY = {v: k for k, v in qos_yaml.RELIABILITY.items()}
 _DURABILITY = {v: k for k, v in qos_yaml.DURABILITY.items()}
@@ -51,7 +61,14 @@ def describe(reader):
         described['recorder_status'] = stats.get('status')
     if reader.metadata is not None:
         described['metadata_message_count'] = reader.metadata.get('message_count')
+    described['long_schema_names'] = needs_schema_rewrite(reader)
     return described
+
+
+def needs_schema_rewrite(reader):
+    """Topics whose schema still names dependencies ``MSG: pkg/msg/Type``."""
+    return sorted(name for name, info in reader.topics.items()
+                  if msg_definitions.normalise_definition(info.definition) != info.definition)
 
 
 def render(described):
@@ -67,10 +84,19 @@ def render(described):
     ]
     recovery = described.get('recovery')
     if recovery:
+        lost = recovery.get('lost_messages')
+        lost_text = 'unknown number of' if lost is None else str(lost)
         lines.append(
-            f'Recovered:    TRUNCATED file; {described["message_count"]} messages from the '
-            f'complete chunks, {recovery["readable_bytes"]} of {recovery["file_bytes"]} bytes '
-            f'readable ({recovery["error"]}); run with --repair to rewrite it complete')
+            f'Recovered:    DAMAGED file; {described["message_count"]} messages from the '
+            f'intact chunks, {lost_text} messages lost; {recovery["error"]}; run with '
+            '--repair to rewrite it complete')
+        for damage in recovery.get('damage', []):
+            where = f'chunk {damage["chunk"]} at byte {damage["offset"]}' \
+                if damage['chunk'] else f'byte {damage["offset"]}'
+            lines.append(f'  skipped:    {where}: {damage["cause"]}')
+    if described.get('long_schema_names'):
+        lines.append('Schemas:      dependency lines say MSG: pkg/msg/Type (Foxglove cannot '
+                     'decode them); run with --repair to rewrite them')
     if 'recorder_received' in described:
         lost = described['recorder_received'] - described['message_count']
         lines.append(f'Recorder:     received {described["recorder_received"]} '
@@ -88,24 +114,36 @@ def render(described):
 
 
 def repair(path):
-    """Rewrite a truncated bag complete; returns the new metadata dict."""
-    reader = bag_reader.BagReader(path)
+    """Rewrite a damaged bag (intact chunks) or one with old schemas; returns the metadata.
+
+    Returns None when there is nothing to repair.
+    """
+    reader = bag_reader.BagReader(path, skip_damaged=True)
     bag_dir = reader.bag_dir or os.path.dirname(reader.mcap_path)
-    if reader.status == 'complete' and reader.metadata is not None:
-        return reader.metadata
+    if reader.status == 'complete' and reader.metadata is not None and \
+            not needs_schema_rewrite(reader):
+        return None
+    if reader.status == 'complete':
+        suffix = '.orig'
+    elif reader.recovery['truncated_at'] is not None:
+        suffix = '.truncated'
+    else:
+        suffix = '.damaged'
     temporary = os.path.join(bag_dir, '.repair')
+    custom = dict((reader.metadata or {}).get('custom_data') or {})
+    custom['repaired_from'] = os.path.basename(reader.mcap_path) + suffix
     writer = bag_writer.BagWriter(temporary, min_free_bytes=2 * reader.file_bytes,
-                                  custom_data={'repaired_from': os.path.basename(
-                                      reader.mcap_path)})
+                                  custom_data=custom)
     for name, info in reader.topics.items():
-        writer.add_topic(name, info.type, info.qos_profiles, definition=info.definition,
+        writer.add_topic(name, info.type, info.qos_profiles,
+                         definition=msg_definitions.normalise_definition(info.definition),
                          type_hash=info.type_hash)
     for message in reader.messages():
         writer.write(message.topic, message.log_time, message.data,
                      publish_time_ns=message.publish_time, sequence=message.sequence)
     writer.close()
     original = reader.mcap_path
-    os.replace(original, original + '.truncated')
+    os.replace(original, original + suffix)
     os.replace(os.path.join(temporary, writer.file_name), original)
     info = writer.metadata()
     info['relative_file_paths'] = [os.path.basename(original)]
@@ -121,14 +159,18 @@ def main(argv=None):
         '\n')[0])
     parser.add_argument('bag')
     parser.add_argument('--json', action='store_true', help='print JSON')
+    parser.add_argument('--skip-damaged', action='store_true',
+                        help='describe the intact chunks of a damaged bag (exit 1)')
     parser.add_argument('--repair', action='store_true',
-                        help='rewrite a truncated bag into a complete one')
+                        help='rewrite a damaged or truncated bag, or one with old schemas, '
+                        'complete (original kept beside it)')
     args = parser.parse_args(argv)
     try:
         if args.repair:
             info = repair(args.bag)
-            print(f'bag_info: {args.bag} is complete: {info["message_count"]} messages')
-        reader = bag_reader.BagReader(args.bag)
+            print(f'bag_info: {args.bag} ' + ('needs no repair' if info is None else
+                  f'rewritten complete: {info["message_count"]} messages'))
+        reader = bag_reader.BagReader(args.bag, skip_damaged=args.skip_damaged)
     except (bag_reader.BagError, bag_writer.BagWriterError) as exc:
         print(f'bag_info: error: {exc}', file=sys.stderr)
         return 2
@@ -140,5 +182,13 @@ def main(argv=None):
     return 0 if reader.status == 'complete' else 1
 
 
+def _terminated(_signum, _frame):
+    sys.exit(143)
+
+
 if __name__ == '__main__':
-    sys.exit(main())
+    signal.signal(signal.SIGTERM, _terminated)
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        sys.exit(130)

@@ -3,7 +3,7 @@
 Usage (scripts/replay.sh)::
 
     python -m rlv_recorder.replay_node BAG [--rate R | --as-fast-as-possible] [--clock]
-        [--topics T ...] [--exclude T ...] [--loop] [--start-offset S]
+        [--skip-damaged] [--topics T ...] [--exclude T ...] [--loop] [--start-offset S]
         [--remap OLD:=NEW ...] [--namespace NS ...] [--sync TOPIC ...]
         [--wait-for-subscribers N] [--delay S] [--ros-args ...]
 
@@ -12,7 +12,13 @@ Usage (scripts/replay.sh)::
 - QoS: each topic's publisher uses the reliability and durability every recorded publisher
   offered (``offered_qos_profiles``, adapted as rosbag2 does) and the deepest recorded depth.
 - ``--clock``: the player publishes /clock (best effort, as rlv_common.qos) with the log time
-  each time playback time advances to a new log time; the recorded /clock is not replayed.
+  each time playback time advances to a new log time, instead of the recorded /clock: one
+  clock per replayed step, also when ``--topics`` leaves the recorded /clock out, and
+  consistent with ``--start-offset`` and ``--loop``. The player says so at start and counts
+  its own clock messages apart in the final line.
+- The bag is checked before anything is published (CRCs, `core.bag_reader`): a damaged bag is
+  one line naming the file and the damaged chunk, exit 2; ``--skip-damaged`` replays the
+  intact chunks (a warning says what is skipped).
 - ``--namespace NS`` (repeatable): every topic is published under each namespace
   (identical inputs to several consumers); ``--remap OLD:=NEW`` renames a topic first.
 - ``--sync TOPIC`` (repeatable, lockstep replay): after the messages of log time t, wait
@@ -23,20 +29,34 @@ Usage (scripts/replay.sh)::
   answer).
   ``--sync-timeout`` ends the replay with a message naming the silent topic.
 
-Exit status: 0 done, 1 interrupted, 2 unusable bag or arguments (message says which topic or
-why), 4 sync timeout.
+Exit status: 0 done, 2 unusable or damaged bag or bad arguments (message says which topic
+or why), 4 sync timeout, 130 SIGINT (Ctrl-C), 143 SIGTERM (no traceback).
 """
 import argparse
+import os
+import signal
 import sys
 import time
 
-import rclpy
-from rclpy.duration import Duration
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .core import bag_reader, qos_yaml, replay_plan, stamps
-from .recorder_node import message_class
+def _exit_during_start_up(signum, _frame):
+    sys.stderr.write(f'replay: interrupted ({signal.Signals(signum).name}) during start-up\n')
+    os._exit(128 + signum)
+
+
+if __name__ == '__main__':
+    # Before the slow imports below: a signal while rclpy loads exits 130/143 too (nothing to
+    # clean up yet); `install_signal_handlers` takes over once the player can shut down.
+    signal.signal(signal.SIGINT, _exit_during_start_up)
+    signal.signal(signal.SIGTERM, _exit_during_start_up)
+
+import rclpy  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+
+from .core import bag_reader, qos_yaml, replay_plan, stamps  # noqa: E402
+from .recorder_node import message_class  # noqa: E402
 
 NODE_NAME = 'rlv_replay'
 MIN_DEPTH = 100
@@ -44,6 +64,28 @@ MIN_DEPTH = 100
 
 class SyncTimeout(RuntimeError):
     """A ``--sync`` topic did not answer in time."""
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM arrived; ``code`` is the exit status (128 + signal number)."""
+
+    def __init__(self, signum):
+        super().__init__(signal.Signals(signum).name)
+        self.code = 128 + signum
+
+
+def _raise_interrupted(signum, _frame):
+    # Later signals during the shutdown are ignored: the first one decides the exit status.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
+def install_signal_handlers():
+    """SIGINT/SIGTERM raise `Interrupted` in the main thread (rclpy's own handlers are off,
+    so the context stays valid until our shutdown and no publish fails mid-way)."""
+    signal.signal(signal.SIGINT, _raise_interrupted)
+    signal.signal(signal.SIGTERM, _raise_interrupted)
 
 
 def qos_from_offers(offers, depth_floor=MIN_DEPTH):
@@ -92,6 +134,7 @@ class Player(Node):
                            reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.VOLATILE), raw=True)
         self.published = 0
+        self.clocks_published = 0
 
     def _on_sync(self, topic, data):
         try:
@@ -106,6 +149,7 @@ class Player(Node):
         msg = self._clock_cls()
         msg.clock.sec, msg.clock.nanosec = divmod(int(log_time_ns), 1_000_000_000)
         self.clock_pub.publish(msg)
+        self.clocks_published += 1
 
     def publish(self, topic, data):
         for pub in self.publishers_by_topic[topic]:
@@ -142,14 +186,15 @@ def wait_for_sync(executor, player, log_time_ns, timeout_s):
 def play(reader, player, executor, args, topics):
     """Publish the bag once with the recorded timing; returns the last log time played."""
     start_ns = reader.start_time + int(round(args.start_offset * 1e9))
-    wall_start = time.monotonic_ns()
+    wall_start = None
     first = None
     group_time = None
     group_syncs = False  # does the group hold a --sync-on topic (i.e. expect an answer)?
     sync_on = set(args.sync_on or topics)
     for message in reader.messages(topics=topics, start_time=start_ns):
         if first is None:
-            first = message.log_time
+            # The schedule starts at the first message (not before the bag's first read).
+            first, wall_start = message.log_time, time.monotonic_ns()
         if message.log_time != group_time:
             if group_syncs and player.sync_stamps:
                 wait_for_sync(executor, player, group_time, args.sync_timeout)
@@ -177,7 +222,11 @@ def build_parser():
     parser.add_argument('--rate', type=float, default=1.0,
                         help='playback rate factor (0: as fast as possible)')
     parser.add_argument('--as-fast-as-possible', action='store_true')
-    parser.add_argument('--clock', action='store_true', help='publish /clock (log time)')
+    parser.add_argument('--clock', action='store_true',
+                        help='publish /clock with the playback log time, one per replayed '
+                        'step, instead of the recorded /clock')
+    parser.add_argument('--skip-damaged', action='store_true',
+                        help='replay the intact chunks of a damaged bag')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC')
     parser.add_argument('--exclude', nargs='+', metavar='TOPIC', default=[])
     parser.add_argument('--loop', action='store_true')
@@ -193,6 +242,9 @@ def build_parser():
                         help='before playing, wait until every publisher has N subscriptions')
     parser.add_argument('--wait-timeout', type=float, default=20.0, metavar='S')
     parser.add_argument('--delay', type=float, default=0.0, metavar='S')
+    parser.add_argument('--ack-timeout', type=float, default=10.0, metavar='S',
+                        help='at the end, wait up to S s for reliable subscribers to '
+                        'acknowledge the last messages')
     return parser
 
 
@@ -215,7 +267,7 @@ def prepare(args):
         args.rate = 0.0
     remaps = replay_plan.parse_remaps(args.remap)
     namespaces = [replay_plan.normalise_namespace(ns) for ns in args.namespace]
-    reader = bag_reader.BagReader(args.bag)
+    reader = bag_reader.BagReader(args.bag, skip_damaged=args.skip_damaged)
     topics = replay_plan.select_topics(args.bag, reader.topics, args.topics, args.exclude,
                                        own_clock=args.clock)
     if not topics:
@@ -232,17 +284,35 @@ def main(argv=None):
         index = argv.index('--ros-args')
         argv, ros_args = argv[:index], argv[index:]
     args = build_parser().parse_args(argv)
+    install_signal_handlers()
+    try:
+        return run(args, ros_args)
+    except Interrupted as stop:
+        print(f'replay: interrupted ({stop})', file=sys.stderr, flush=True)
+        return stop.code
+
+
+def _announce(args, reader, topics):
+    if reader.status != 'complete':
+        rec = reader.recovery
+        print(f'replay: warning: {rec["error"]}; replaying the {reader.message_count} '
+              'messages of the intact chunks (--skip-damaged)', file=sys.stderr)
+    if args.clock and replay_plan.CLOCK_TOPIC in reader.topics:
+        print(f'replay: --clock: publishing /clock from the playback log time, one per '
+              f'replayed step, instead of the {reader.topics["/clock"].count} recorded /clock '
+              'messages', flush=True)
+
+
+def run(args, ros_args):
+    """Open, check and replay; returns the exit status (`Interrupted` passes through)."""
     try:
         reader, topics, remaps, namespaces = prepare(args)
     except (bag_reader.BagError, ValueError) as exc:
         print(f'replay: error: {exc}', file=sys.stderr)
         return 2
-    if reader.status != 'complete':
-        rec = reader.recovery
-        print(f'replay: warning: {args.bag} is truncated; replaying the '
-              f'{reader.message_count} messages recovered from {rec["readable_bytes"]} of '
-              f'{rec["file_bytes"]} bytes', file=sys.stderr)
-    rclpy.init(args=['rlv_replay'] + ros_args)
+    _announce(args, reader, topics)
+    rclpy.init(args=['rlv_replay'] + ros_args,
+               signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     from rclpy.experimental import EventsExecutor
     executor = EventsExecutor()
     player = None
@@ -254,6 +324,7 @@ def main(argv=None):
             _wait_subscribers(executor, player, args.wait_for_subscribers, args.wait_timeout)
         if args.delay > 0:
             time.sleep(args.delay)
+        print(f'replay: playing {len(topics)} topics from {args.bag}', flush=True)
         while True:
             play(reader, player, executor, args, topics)
             if not args.loop:
@@ -261,16 +332,17 @@ def main(argv=None):
         # Reliable publishers: let the subscribers take the tail before the node goes.
         for group in player.publishers_by_topic.values():
             for pub in group:
-                pub.wait_for_all_acked(Duration(seconds=2.0))
-        print(f'replay: published {player.published} messages from {args.bag}', flush=True)
+                pub.wait_for_all_acked(Duration(seconds=args.ack_timeout))
+        clock = f' and {player.clocks_published} /clock messages of its own (--clock)' \
+            if player.clock_pub is not None else ''
+        print(f'replay: published {player.published} messages from {args.bag}{clock}',
+              flush=True)
     except SyncTimeout as exc:
         print(f'replay: error: {exc}', file=sys.stderr)
         code = 4
     except bag_reader.BagError as exc:
         print(f'replay: error: {exc}', file=sys.stderr)
         code = 2
-    except KeyboardInterrupt:
-        code = 1
     finally:
         if player is not None:
             executor.remove_node(player)

@@ -16,6 +16,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 
 DT_NS = 10_000_000
@@ -93,8 +94,11 @@ def main(argv=None):
                         help='history depth of the data topics (default: rlv_common.qos)')
     parser.add_argument('--reliable-clock', action='store_true',
                         help='publish /clock reliable (default: rlv_common.qos.CLOCK_QOS)')
-    parser.add_argument('--linger', type=float, default=0.5,
+    parser.add_argument('--linger', type=float, default=0.0,
                         help='keep publishers alive S seconds after the last step')
+    parser.add_argument('--ack-timeout', type=float, default=60.0, metavar='S',
+                        help='after the last step, wait up to S s until every reliable '
+                        'subscriber acknowledged every sample')
     args = parser.parse_args(argv)
     rclpy.init()
     node = SyntheticGraph(data_depth=args.data_depth, reliable_clock=args.reliable_clock)
@@ -117,6 +121,12 @@ def main(argv=None):
             node.publish_step(step)
         elapsed = time.monotonic() - start
         print(f'synthetic_publisher: {args.steps} steps in {elapsed:.2f} s', flush=True)
+        # Exit only once the subscribers hold every sample: a test may stop them right after.
+        for pub in pubs:
+            if not pub.wait_for_all_acked(Duration(seconds=args.ack_timeout)):
+                print(f'synthetic_publisher: {pub.topic_name} not acknowledged within '
+                      f'{args.ack_timeout} s', file=sys.stderr)
+                return 1
         if args.counts:
             with open(args.counts, 'w', encoding='utf-8') as handle:
                 json.dump(node.counts, handle, indent=1)

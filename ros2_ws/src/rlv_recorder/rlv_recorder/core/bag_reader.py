@@ -294,6 +294,7 @@ class BagReader:
             'readable_bytes': checked.readable_bytes, 'file_bytes': self.file_bytes,
             'error': checked.summary_line(self.mcap_path) if checked.damage else '',
             'damage': [d.as_dict() for d in checked.damage], 'lost_messages': lost,
+            'truncated_at': checked.truncated_at,
             'messages_of_unknown_channels': unknown}
 
     # -- queries ------------------------------------------------------------------------
