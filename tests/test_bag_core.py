@@ -237,7 +237,10 @@ def test_truncated_bag_is_recovered_up_to_the_last_complete_chunk(tmp_path):
     full = bag_reader.BagReader(bag)
     assert full.status == 'complete' and full.message_count == 3000
     cut = truncated_copy(bag, tmp_path, 0.6)
-    reader = bag_reader.BagReader(cut)
+    with pytest.raises(bag_reader.DamagedBagError, match='cut_0.mcap is damaged: chunk .*'
+                       'truncated'):
+        bag_reader.BagReader(cut)
+    reader = bag_reader.BagReader(cut, skip_damaged=True)
     assert reader.status == 'recovered'
     assert reader.recovery['file_bytes'] > reader.recovery['readable_bytes'] > 0
     # Whole chunks only: every topic recovered the same prefix of steps, losing < 1 s.
@@ -269,9 +272,11 @@ def test_repair_makes_a_truncated_bag_complete_for_rosbags(tmp_path, capsys):
     bag = tmp_path / 'run'
     write_bag(bag, 600).close()
     cut = truncated_copy(bag, tmp_path, 0.5)
-    recovered = bag_reader.BagReader(cut).message_count
-    assert bag_info.main([str(cut)]) == 1
-    assert 'TRUNCATED' in capsys.readouterr().out
+    recovered = bag_reader.BagReader(cut, skip_damaged=True).message_count
+    assert bag_info.main([str(cut)]) == 2
+    assert 'truncated' in capsys.readouterr().err
+    assert bag_info.main([str(cut), '--skip-damaged']) == 1
+    assert 'DAMAGED' in capsys.readouterr().out
     assert bag_info.main([str(cut), '--repair']) == 0
     assert (cut / 'cut_0.mcap.truncated').is_file()
     with RosbagsReader(cut) as reader:
@@ -357,15 +362,17 @@ def test_replay_plan_rules(tmp_path):
     assert replay_plan.due_offset_ns(3_000_000_000, 1_000_000_000, 0) == 0
 
 
-def test_removing_the_summary_still_reads(tmp_path, complete_bag):
-    """A file whose footer is damaged (bytes flipped) falls back to the linear read."""
+def test_damaged_footer_is_named_and_the_data_still_reads(tmp_path, complete_bag):
+    """A file whose footer is damaged (bytes flipped): every message is in intact chunks."""
     damaged = tmp_path / 'damaged'
     shutil.copytree(complete_bag, damaged)
     mcap = damaged / 'run_0.mcap'
     data = bytearray(mcap.read_bytes())
     data[-28:-20] = b'\x07' * 8  # summary_start: far beyond the end of the file
     mcap.write_bytes(bytes(data))
-    reader = bag_reader.BagReader(damaged)
+    with pytest.raises(bag_reader.DamagedBagError, match='run_0.mcap is damaged'):
+        bag_reader.BagReader(damaged)
+    reader = bag_reader.BagReader(damaged, skip_damaged=True)
     assert reader.status == 'recovered'
     assert reader.message_count == 750
 
@@ -396,6 +403,8 @@ def test_disk_full_mid_run_stops_writing_with_a_clear_error(tmp_path):
     assert not thread.is_alive()
     assert 'No space left on device' in thread.error
     assert thread.written['/rlv/state/attitude'] == 120
-    reader = bag_reader.BagReader(tmp_path / 'run')
+    with pytest.raises(bag_reader.DamagedBagError, match='without summary and footer'):
+        bag_reader.BagReader(tmp_path / 'run')
+    reader = bag_reader.BagReader(tmp_path / 'run', skip_damaged=True)
     assert reader.status == 'recovered'
     assert reader.message_count == 100  # the complete chunks (0.5 s each) before the error
