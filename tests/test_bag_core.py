@@ -14,12 +14,18 @@ from mcap_ros2.decoder import DecoderFactory
 from nav_msgs.msg import Odometry
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
+from rlv_recorder import bag_info
+from rlv_recorder.core import (
+    bag_reader,
+    bag_writer,
+    msg_definitions,
+    qos_yaml,
+    replay_plan,
+    stamps,
+)
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 from rosgraph_msgs.msg import Clock
-from rlv_recorder import bag_info
-from rlv_recorder.core import bag_reader, bag_writer, msg_definitions, qos_yaml, replay_plan
-from rlv_recorder.core import stamps
 import yaml
 
 DT_NS = 10_000_000
@@ -381,6 +387,7 @@ def test_disk_full_mid_run_stops_writing_with_a_clear_error(tmp_path):
     """ENOSPC while recording: the writer thread keeps running (no crash), stops writing,
     keeps the complete chunks readable and reports the cause (recorder exit status 3)."""
     import errno
+
     from rlv_recorder.recorder_node import WriterThread
 
     class FullDisk(bag_writer.BagWriter):

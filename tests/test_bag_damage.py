@@ -10,10 +10,10 @@ import shutil
 
 from mcap.reader import make_reader
 import pytest
-from rosbags.rosbag2 import Reader as RosbagsReader
 from rlv_recorder import bag_info, plot_bag
 from rlv_recorder.bag_timeseries import bag_to_timeseries, read_vectors
 from rlv_recorder.core import bag_reader, mcap_check
+from rosbags.rosbag2 import Reader as RosbagsReader
 from test_bag_core import write_bag
 
 STEPS = 2000  # 20 s of steps: 20 chunks of 1 s

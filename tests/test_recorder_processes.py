@@ -14,17 +14,15 @@ import json
 import signal
 import time
 
-from geometry_msgs.msg import Vector3Stamped
 from mcap.reader import make_reader, NonSeekingReader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
-from rclpy.serialization import deserialize_message
-from rosbags.rosbag2 import Reader as RosbagsReader
-from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 from rlv_common.processes import clean_zombie_shm, shm_snapshot
 from rlv_recorder import bag_info, synthetic_publisher
 from rlv_recorder.core import bag_reader
 from ros_helpers import ProcessGroup, python_module
+from rosbags.rosbag2 import Reader as RosbagsReader
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 pytestmark = pytest.mark.integration
 DT_NS = synthetic_publisher.DT_NS

@@ -11,8 +11,13 @@ import signal
 import pytest
 from rlv_recorder.core import bag_reader
 from ros_helpers import ProcessGroup, python_module
-from test_recorder_processes import EVENT_TIMEOUT_S, LOSSLESS_QOS, run_publisher
-from test_recorder_processes import start_recorder, wait_until
+from test_recorder_processes import (
+    EVENT_TIMEOUT_S,
+    LOSSLESS_QOS,
+    run_publisher,
+    start_recorder,
+    wait_until,
+)
 
 pytestmark = pytest.mark.integration
 
@@ -176,7 +181,6 @@ def test_interrupted_replay_exits_130_or_143_without_traceback(tmp_path, ros_dom
 def test_topic_without_recorded_qos_is_replayed_with_an_offer_every_subscriber_accepts():
     """A bag with an empty offered_qos_profiles must still reach transient-local subscribers."""
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-
     from rlv_recorder.replay_node import qos_from_offers
 
     qos = qos_from_offers([])

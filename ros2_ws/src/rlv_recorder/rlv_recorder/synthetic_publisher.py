@@ -40,8 +40,8 @@ class SyntheticGraph(Node):
         super().__init__(name)
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
-        from rosgraph_msgs.msg import Clock
         from rlv_common import qos, topics
+        from rosgraph_msgs.msg import Clock
         self._types = (Vector3Stamped, Odometry, Clock)
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         data_qos = qos.DATA_QOS if data_depth is None else QoSProfile(
