@@ -127,14 +127,17 @@ def check(path):
                 result.readable_bytes = size
                 return result
             # Without a data-section CRC (older bags) the walk checks every chunk; it keeps
-            # the messages only when there is damage, to spare memory on intact files.
+            # the messages only when there is damage, to spare memory on intact files. A file
+            # without an intact footer, or failing its data CRC, is damaged: one walk.
             summary_damage = [] if tail is None or tail[0] else [Damage(
                 size - len(MAGIC) - FOOTER_RECORD,
                 'the summary CRC does not match (summary or footer damaged)')]
-            result = _walk(data, size, keep_messages=False)
-            if not result.damage and not summary_damage:
-                result.intact = True
-                return result
+            if tail is not None and tail[1] is None:
+                # No data-section CRC to tell: a first walk checks without keeping messages.
+                result = _walk(data, size, keep_messages=False)
+                if not result.damage and not summary_damage:
+                    result.intact = True
+                    return result
             result = _walk(data, size, keep_messages=True)
             result.damage.extend(summary_damage)
             return result
