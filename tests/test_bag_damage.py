@@ -10,8 +10,9 @@ import shutil
 
 from mcap.reader import make_reader
 import pytest
-from rlv_recorder import bag_info, plot_bag
-from rlv_recorder.bag_timeseries import bag_to_timeseries, read_vectors
+from rlv_analysis import compare_observers, plot_bag
+from rlv_analysis.bag_timeseries import bag_to_timeseries, read_vectors
+from rlv_recorder import bag_info
 from rlv_recorder.core import bag_reader, mcap_check
 from rosbags.rosbag2 import Reader as RosbagsReader
 from test_bag_core import write_bag
@@ -106,14 +107,17 @@ def test_bag_info_exits_2_in_one_line_and_repairs(original, tmp_path, kind, caps
 
 
 @pytest.mark.parametrize('kind', KINDS)
-def test_plot_and_timeseries_readers_refuse_a_damaged_bag(original, tmp_path, kind, capsys):
+def test_analysis_readers_refuse_a_damaged_bag(original, tmp_path, kind, capsys):
+    """plot_bag, the bag_timeseries readers and compare_observers' scoring."""
     bag, _ = damaged_copy(original, tmp_path, kind)
-    assert plot_bag.main([str(bag), '--out', str(tmp_path / 'figs')]) == 2
+    assert plot_bag.main([str(bag), '--out', str(tmp_path / 'figs'), '--quiet']) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and 'is damaged: chunk ' in lines[0], lines
     assert not (tmp_path / 'figs').exists()
     with pytest.raises(bag_reader.DamagedBagError, match='is damaged: chunk '):
         bag_to_timeseries(bag)
+    with pytest.raises(bag_reader.DamagedBagError, match='is damaged: chunk '):
+        compare_observers.score(bag, original)
     # The documented way back for every reader: rewrite the intact part.
     assert bag_info.main([str(bag), '--repair']) == 0
     stamps, _ = read_vectors(bag_reader.BagReader(bag), '/rlv/state/attitude')
