@@ -12,8 +12,18 @@ Python loop after every callback (measured: half the per-message cost of a
 A node ends its own run by calling `GraphNode.finish` (normal end, exit code 0) or
 `GraphNode.fail` (fault: the message names the topic or parameter, exit code non-zero).
 Invalid parameters raise `ParameterValueError` from the constructor: exit code 2.
+
+Every message a `GraphNode` publishes is counted per topic; when ``RLV_PUBLISH_COUNTS_DIR``
+is set (the launcher sets it for a recorded run), each node writes ``{topic: published}`` to
+``<dir>/<node>.json`` when it ends, so that the launcher can compare what was published with
+what the recorder wrote. ``RLV_TEST_HANG_ON_EXIT=<node>`` (tests only) makes that node hang
+at exit, ignoring SIGINT, to test the launcher's exit bound.
 """
+import collections
+import json
 import math
+import os
+import signal
 import sys
 import time
 
@@ -70,6 +80,20 @@ class GraphNode(Node):
         self.fault_message = ''
         self._wall_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self._done_listeners = []
+        self.published = collections.Counter()
+
+    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+        """rclpy's publisher whose ``publish`` also counts the messages of its topic."""
+        publisher = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+        name = publisher.topic_name
+        self.published[name] += 0
+        publish, counts = publisher.publish, self.published
+
+        def counted_publish(msg):
+            publish(msg)
+            counts[name] += 1
+        publisher.publish = counted_publish
+        return publisher
 
     def add_done_listener(self, listener):
         """Call ``listener(node)`` when the node ends its run (finish or fail)."""
@@ -178,7 +202,34 @@ def spin_nodes(nodes, executor_kind='events', spin_timeout=SPIN_TIMEOUT):
             flush_publishers(nodes)
     finally:
         executor.shutdown(timeout_sec=1.0)
+        write_publish_counts(nodes)
     return max((node.exit_code for node in nodes), default=EXIT_OK)
+
+
+PUBLISH_COUNTS_ENV = 'RLV_PUBLISH_COUNTS_DIR'
+HANG_ON_EXIT_ENV = 'RLV_TEST_HANG_ON_EXIT'
+
+
+def write_publish_counts(nodes, directory=None):
+    """Write each node's ``{topic: published}`` to ``<directory>/<node>.json`` (if set)."""
+    directory = directory or os.environ.get(PUBLISH_COUNTS_ENV)
+    if not directory:
+        return
+    for node in nodes:
+        path = os.path.join(directory, f'{node.get_name()}.json')
+        with open(path + '.tmp', 'w', encoding='utf-8') as stream:
+            json.dump(dict(node.published), stream, sort_keys=True)
+        os.replace(path + '.tmp', path)
+
+
+def hang_if_requested(names):
+    """Tests only: hang at exit (SIGINT ignored) when ``RLV_TEST_HANG_ON_EXIT`` names a node."""
+    if os.environ.get(HANG_ON_EXIT_ENV) in names:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        print(f'{os.environ[HANG_ON_EXIT_ENV]}: hanging at exit ({HANG_ON_EXIT_ENV})',
+              file=sys.stderr, flush=True)
+        while True:
+            time.sleep(1.0)
 
 
 def flush_publishers(nodes, timeout=FLUSH_TIMEOUT):
@@ -211,7 +262,9 @@ def main(node_class, args=None, executor_kind='events'):
         code = EXIT_BAD_PARAMETER
     finally:
         if node is not None:
+            name = node.get_name()
             node.destroy_node()
+            hang_if_requested([name])
         rclpy.try_shutdown()
     sys.exit(code)
 

@@ -13,9 +13,11 @@ matched is delivered to it on matching (up to the depth) instead of being lost, 
 value depends on discovery timing. Every subscription QoS (volatile or transient-local)
 matches these publishers.
 
-``/clock``: reliable, keep-last `DATA_DEPTH`, volatile (engineer E's recommendation, so that
-a recording holds every /clock published). A reliable writer also serves best-effort readers:
-rclpy's TimeSource subscribes best effort, depth 1, as rclcpp's ``ClockQoS``.
+``/clock``: reliable, keep-last `DATA_DEPTH`, transient-local, so that a recording holds every
+/clock published: a sample dropped at the transport is repaired from the history, and one
+published before the recorder's reader matched the plant's writer is delivered on matching.
+A reliable transient-local writer also serves volatile best-effort readers: rclpy's
+TimeSource subscribes best effort, depth 1, as rclcpp's ``ClockQoS``.
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -43,5 +45,5 @@ CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=DATA_DEPTH,
     reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )

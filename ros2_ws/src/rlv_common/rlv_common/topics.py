@@ -38,6 +38,8 @@ TORQUE_DEMAND = '/rlv/control/torque_demand'
 OUTER_TRUTH = '/rlv/truth/outer_disturbance'
 INNER_TRUTH = '/rlv/truth/inner_disturbance'
 MONITOR_PROGRESS = '/rlv/monitor/progress'
+# The recorder's flow-control topic (latest /clock written): not under /rlv/, not recorded.
+RECORDER_PROGRESS = '/rlv_recorder/progress'
 
 VECTOR = 'geometry_msgs/msg/Vector3Stamped'
 

@@ -15,7 +15,6 @@ A torque that is not finite is rejected, reported and never integrated: in locks
 ends with exit code 4; in real time the previous torque is held and the rejection counted.
 """
 import json
-import math
 import os
 import time
 
@@ -27,6 +26,7 @@ from rosgraph_msgs.msg import Clock
 from rlv_common import cdr
 from rlv_common import conversions as conv
 from rlv_common import topics
+from rlv_common.core import stepping
 from rlv_common.lockstep import check_mode, LOCKSTEP, Watchdog
 from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
 from rlv_common.node_main import ParameterValueError
@@ -37,7 +37,6 @@ from rlv_common.qos import CLOCK_QOS, DATA_QOS, MAX_LEAD_STEPS
 PIPELINE_TOPICS = (topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE,
                    topics.OUTER_ESTIMATE, topics.INNER_ESTIMATE, topics.RATE_COMMAND,
                    topics.RATE_COMMAND_RATE, topics.TORQUE_COMMAND)
-MAX_LISTED_STEPS = 200
 # /clock every 10 steps = 10 Hz of simulated time (gazebo_ros_clock's default publish rate is
 # 10 Hz, of wall time there); docs/node-graph.md "Simulated time and /clock".
 CLOCK_DECIMATION = 10
@@ -53,11 +52,6 @@ def flight_path(out):
     return (out.speed, out.flight_path_angle, out.bank_angle)
 
 
-def percentile(values, q):
-    """``q``-th percentile (0..100) of a non-empty sequence, None for an empty one."""
-    return float(np.percentile(values, q)) if len(values) else None
-
-
 class PlantNode(GraphNode):
     """The truth model behind ROS topics; see the module docstring."""
 
@@ -68,23 +62,23 @@ class PlantNode(GraphNode):
         flat = declare_core_parameters(self, getattr(plant_core, 'PARAMETER_DEFAULTS', None))
         config = build_core(self, plant_core.PlantConfig.from_params, flat, 'plant model')
         self.plant = build_core(self, plant_core.RLVPlant, config, 'plant model')
-        self.k = 0
-        self.started = False
+        self.stepper = stepping.PlantStepper(self.steps, stepping.FlowWindow(self._windows()))
         self._make_publishers()
         raw = self.codec == cdr.CODEC_STRUCT
         self._decode = cdr.decode_vector if raw else conv.vector_from_msg
         self.create_subscription(Vector3Stamped, topics.TORQUE_COMMAND, self._on_torque,
                                  DATA_QOS, raw=raw)
-        self._acked_step = 0
-        self._blocked = False
         if self.flow_topic:
             self.create_subscription(Vector3Stamped, self.flow_topic, self._on_flow, DATA_QOS,
                                      raw=raw)
+        if self.recorder_topic:
+            self.create_subscription(Vector3Stamped, self.recorder_topic, self._on_recorder,
+                                     DATA_QOS, raw=raw)
         self._startup_deadline = time.monotonic() + self.startup_timeout
         self._watchdog = Watchdog(self.stall_timeout)
         self._startup_timer = self.create_wall_timer(0.02, self._try_start)
         self.create_wall_timer(0.25, self._check_progress)
-        self._rt = _RealTimeStats(self.dt) if self.mode != LOCKSTEP else None
+        self._rt = stepping.RealTimeStats(self.dt) if self.mode != LOCKSTEP else None
         self._held_torque = np.zeros(3)
         self._held_step = -1
         self.rejected = 0
@@ -124,6 +118,30 @@ class PlantNode(GraphNode):
                 f'{self.get_name()}: parameter clock_decimation must be >= 1')
         self.codec = self.declare_choice('codec', cdr.CODEC_STRUCT, cdr.CODECS,
                                          'message (de)serialisation of the node graph')
+        self.recorder_topic = self.declare(
+            'recorder_progress_topic', '', 'lockstep: never lead the recorder (its latest '
+            'written /clock on this topic) by more than max(max_lead_steps, 2 '
+            'clock_decimation) steps ("" = off)')
+        self.start_gate_file = self.declare(
+            'start_gate_file', '', 'do not run step 0 before this file exists (the launcher '
+            'creates it once the recorder has matched every publisher; "" = no gate)')
+
+    def _windows(self):
+        """Flow-control windows ``{reader topic: steps}`` (lockstep only)."""
+        if self.mode != LOCKSTEP:
+            return {}
+        windows = {}
+        if self.flow_topic:
+            windows[self.flow_topic] = self.max_lead
+        if self.recorder_topic:
+            # The recorder acknowledges /clock, published every clock_every steps.
+            windows[self.recorder_topic] = max(self.max_lead, 2 * self.clock_every)
+        return windows
+
+    @property
+    def k(self):
+        """The current step index (the state of step k is published or held)."""
+        return self.stepper.k
 
     def _make_publishers(self):
         vec = Vector3Stamped
@@ -156,8 +174,11 @@ class PlantNode(GraphNode):
         topics_missing = [name for name in PIPELINE_TOPICS if self.count_publishers(name) == 0]
         return nodes, topics_missing
 
+    def _gate_open(self):
+        return not self.start_gate_file or os.path.exists(self.start_gate_file)
+
     def _try_start(self):
-        if self.started or self.done:
+        if self.stepper.started or self.done:
             return
         foreign = [name for name in self._pubs if self.count_publishers(name) > 1]
         if foreign:
@@ -166,8 +187,9 @@ class PlantNode(GraphNode):
                       'a ROS_DOMAIN_ID of your own', EXIT_STALLED)
             return
         nodes, missing = self.missing_inputs()
-        if not nodes and not missing:
-            self.started = True
+        gate = self._gate_open()
+        if not nodes and not missing and gate:
+            self.stepper.start()
             self._startup_timer.cancel()
             self._watchdog.kick()
             self.t_start = time.perf_counter()
@@ -180,7 +202,9 @@ class PlantNode(GraphNode):
         elif time.monotonic() > self._startup_deadline:
             self.fail(f'start-up timed out after {self.startup_timeout:g} s: nodes not in the '
                       f'graph: {nodes or "none"}; topics without a publisher: '
-                      f'{missing or "none"}', EXIT_STALLED)
+                      f'{missing or "none"}'
+                      + ('' if gate else f'; start gate {self.start_gate_file} not opened '
+                         '(the recorder had not matched every publisher)'), EXIT_STALLED)
 
     # -- the step ---------------------------------------------------------------------------
     def publish_state(self):
@@ -229,33 +253,41 @@ class PlantNode(GraphNode):
                 self._held_step = step
                 self._rt.torque_received(step)
             return
-        if not self.started or step != self.k or self.done:
+        if self.done or not self.stepper.accepts(step):
             return  # stale duplicate (or a step we are not at): lockstep ignores it
         self._watchdog.kick()
         stamp_k = self.k * self.dt_ns
         truth = self._integrate(np.array(torque))
-        self.k += 1
-        if self.k >= self.steps:
+        action = self.stepper.advance()
+        if action == stepping.FINISH:
             self._publish_truth(stamp_k, truth)
             self.finish(f'flight complete: {self.steps} steps ({self.steps * self.dt:g} s) in '
                         f'{time.perf_counter() - self.t_start:.2f} s wall')
             return
-        if self.flow_topic and self.k - self._acked_step > self.max_lead:
-            self._blocked = True  # publish state k once the monitor caught up
-        else:
+        if action == stepping.PUBLISH:
             self.publish_state()
         self._publish_truth(stamp_k, truth)
 
     def _on_flow(self, msg):
+        """The monitor's progress: stamp = the first step whose row is not complete."""
+        self._on_ack(self.flow_topic, msg, 0)
+
+    def _on_recorder(self, msg):
+        """The recorder's progress: stamp = the latest /clock it has written."""
+        self._on_ack(self.recorder_topic, msg, 1)
+
+    def _on_ack(self, topic, msg, offset):
         try:
             stamp_ns = self._decode(msg)[0]
         except cdr.CdrError as err:
-            self.fail(f'{self.flow_topic}: not a Vector3Stamped message: {err}', EXIT_STALLED)
+            self.fail(f'{topic}: not a Vector3Stamped message: {err}', EXIT_STALLED)
             return
-        self._acked_step = stamp_ns // self.dt_ns
-        self._watchdog.kick()  # the monitor is alive and catching up
-        if self._blocked and self.k - self._acked_step <= self.max_lead:
-            self._blocked = False
+        if topic not in self.stepper.flow.windows:
+            return
+        action, advanced = self.stepper.on_ack(topic, stamp_ns // self.dt_ns + offset)
+        if advanced:
+            self._watchdog.kick()  # the reader is alive and catching up
+        if action == stepping.PUBLISH:
             self.publish_state()
 
     def _reject(self, step_ns, torque):
@@ -275,8 +307,7 @@ class PlantNode(GraphNode):
         self._rt.tick(self.k, self._held_step)
         stamp_k = self.k * self.dt_ns
         truth = self._integrate(self._held_torque)
-        self.k += 1
-        if self.k >= self.steps:
+        if self.stepper.advance() == stepping.FINISH:
             self._publish_truth(stamp_k, truth)
             self._write_latency_report()
             self.finish(f'real-time flight complete: {self.steps} steps')
@@ -286,11 +317,14 @@ class PlantNode(GraphNode):
 
     # -- faults and reports -----------------------------------------------------------------
     def _check_progress(self):
-        if not self.started or self.done or self.mode != LOCKSTEP:
+        if not self.stepper.started or self.done or self.mode != LOCKSTEP:
             return
-        if self._watchdog.expired() and self._blocked:
+        waiting = self.stepper.waiting_for()
+        if self._watchdog.expired() and waiting:
+            acked = ', '.join(f'{name} at step {self.stepper.flow.acked[name]}'
+                              for name in waiting)
             self.fail(f'no progress for {self.stall_timeout:g} s at step {self.k}: waiting for '
-                      f'{self.flow_topic} (rows complete: {self._acked_step})', EXIT_STALLED)
+                      f'{acked}', EXIT_STALLED)
         elif self._watchdog.expired():
             nodes, missing = self.missing_inputs()
             self.fail(f'no progress for {self.stall_timeout:g} s at step {self.k} '
@@ -309,69 +343,6 @@ class PlantNode(GraphNode):
         if self.latency_report:
             with open(self.latency_report, 'w', encoding='utf-8') as stream:
                 json.dump(report, stream, indent=2)
-
-
-class _RealTimeStats:
-    """Wall-clock bookkeeping of the real-time mode (state-to-torque latency, deadlines)."""
-
-    def __init__(self, dt):
-        self.dt = dt
-        self._last_tick = None
-        self.n = 0
-        self._publish_time = {}
-        self.latencies = []
-        self.missed = []
-        self.late = []
-        self.lateness = []
-        self._t0 = None
-
-    def start(self):
-        self._t0 = time.perf_counter()
-
-    def state_published(self, step):
-        self._publish_time[step] = time.perf_counter()
-
-    def torque_received(self, step):
-        sent = self._publish_time.pop(step, None)
-        if sent is not None:
-            self.latencies.append(time.perf_counter() - sent)
-
-    def tick(self, step, held_step):
-        """Tick integrating ``step`` with the torque of ``held_step``.
-
-        Late: more than 1.5 dt after the previous tick (a period was lost). Drift: behind
-        the ideal schedule t0 + (step + 1) dt (rcl timers skip lost periods, never catch up).
-        """
-        now = time.perf_counter()
-        self.lateness.append(now - (self._t0 + (step + 1) * self.dt))
-        if self._last_tick is not None and now - self._last_tick > 1.5 * self.dt:
-            self.late.append(step)
-        self._last_tick = now
-        if held_step != step:
-            self.missed.append(step)
-        self.n += 1
-
-    def report(self):
-        ms = [1e3 * value for value in self.latencies]
-        lateness_ms = [1e3 * value for value in self.lateness]
-        return {
-            'steps': self.n, 'dt_s': self.dt,
-            'latency': {'samples': len(ms), 'median_ms': _round(percentile(ms, 50)),
-                        'p99_ms': _round(percentile(ms, 99)),
-                        'max_ms': _round(max(ms) if ms else None)},
-            'drift_behind_schedule_ms': {
-                'median': _round(percentile(lateness_ms, 50)),
-                'p99': _round(percentile(lateness_ms, 99)),
-                'final': _round(lateness_ms[-1] if lateness_ms else None)},
-            'late_rule': 'tick more than 1.5 dt after the previous one',
-            'missed_rule': 'torque of step k not received before the tick integrating k',
-            'missed_count': len(self.missed), 'missed_steps': self.missed[:MAX_LISTED_STEPS],
-            'late_count': len(self.late), 'late_steps': self.late[:MAX_LISTED_STEPS],
-        }
-
-
-def _round(value):
-    return None if value is None or not math.isfinite(value) else round(value, 4)
 
 
 def main(args=None):

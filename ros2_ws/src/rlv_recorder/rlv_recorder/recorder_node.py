@@ -23,7 +23,11 @@ Stops on SIGINT/SIGTERM (after taking what DDS has already delivered), at
 ``--stop-when-idle S`` seconds without messages once recording has started.
 ``--matched-file F`` keeps ``{topic: matched publishers}`` in F (DDS matching of the
 recorder's subscriptions), so that a launcher can hold the publishers back until the
-recorder has matched them (docs/recording.md, "No lost data"). On exit it
+recorder has matched them (docs/recording.md, "No lost data"). ``--progress-topic T``
+publishes the stamp of the latest ``/clock`` the writer has taken on T (wall timer, 100 Hz),
+so that the lockstep plant never leads the recorder by more than a bounded window: a slow
+disk slows the flight instead of overflowing a reader queue. A topic subscribed before its
+publisher existed gets its ``offered_qos_profiles`` at close (metadata.yaml). On exit it
 prints the per-topic counts and writes ``BAG_DIR/recorder_stats.json``.
 Exit status: 0 ok, 2 bad arguments or unusable output path, 3 write error during the run.
 """
@@ -165,6 +169,7 @@ class Recorder(Node):
         super().__init__(NODE_NAME)
         self.matched_file = matched_file
         self._matched = None
+        self.offers_seen = {}
         self.writer_thread = writer_thread
         self.explicit = list(topics) if topics else None
         self.prefixes = tuple(prefixes)
@@ -213,6 +218,7 @@ class Recorder(Node):
             offers = self._offers(topic)
             if not offers:
                 continue  # only subscribers so far: wait for a publisher to adapt to
+            self.offers_seen[topic] = offers
             if topic not in self._subs:
                 self._subscribe(topic, types[0], request_qos(offers))
             elif offers and not _compatible(self._requested[topic], offers):
@@ -245,8 +251,9 @@ class Recorder(Node):
         self.last_message_wall = now
         if topic not in self._announced:
             self._announced.add(topic)
-            self.writer_thread.queue.append(
-                ('topic', topic, self._types[topic], self._offers(topic)))
+            offers = self._offers(topic) or self.offers_seen.get(topic, [])
+            self.offers_seen[topic] = offers
+            self.writer_thread.queue.append(('topic', topic, self._types[topic], offers))
         received = now
         source = now
         sequence = self.received[topic] + 1
@@ -257,6 +264,31 @@ class Recorder(Node):
         self.received[topic] += 1
         self.writer_thread.queue.append(('msg', topic, data, received, source,
                                          sequence))
+
+
+    def fill_offers(self, writer):
+        """Give every topic recorded without offered QoS the offers known by now."""
+        for topic in self._announced:
+            offers = self._offers(topic) if topic in self._subs else []
+            writer.fill_offered_qos(topic, offers or self.offers_seen.get(topic, []))
+
+    def publish_progress_on(self, topic, period=0.01):
+        """Publish the latest /clock stamp the writer has taken on ``topic`` (see module doc)."""
+        from geometry_msgs.msg import Vector3Stamped
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        publisher = self.create_publisher(Vector3Stamped, topic, qos)
+        msg = Vector3Stamped()
+        sent = [None]
+
+        def tick():
+            latest = self.writer_thread.latest_clock_ns
+            if latest is not None and latest != sent[0]:
+                sent[0] = latest
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(latest, 10**9)
+                publisher.publish(msg)
+        self.create_timer(period, tick)
 
 
 def known_qos(topic):
@@ -321,6 +353,9 @@ def build_parser():
                         help='keep {topic: matched publishers} in this JSON file (updated '
                         'on every discovery tick), for a launcher that must not start the '
                         'publishers before the recorder has matched them')
+    parser.add_argument('--progress-topic', metavar='T',
+                        help='publish the latest /clock stamp written on T (flow control of '
+                        'the lockstep plant)')
     parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd')
     parser.add_argument('--chunk-kb', type=int, default=bag_writer.DEFAULT_CHUNK_BYTES // 1024)
     parser.add_argument('--chunk-span', type=float, default=1.0, metavar='S',
@@ -423,6 +458,8 @@ def main(argv=None):
                         discovery_period=args.discovery_period,
                         known_types={} if args.no_contract_topics else contract_types(),
                         matched_file=args.matched_file)
+        if args.progress_topic:
+            node.publish_progress_on(args.progress_topic)
         executor.add_node(node)
         executor.spin_once(timeout_sec=0.01)
         if args.ready_file:
@@ -435,6 +472,8 @@ def main(argv=None):
         writer_thread.finish.set()
         writer_thread.join()
         received = dict(node.received) if node else {}
+        if node is not None and writer_thread.error is None:
+            node.fill_offers(writer)
         if node is not None:
             executor.remove_node(node)
             node.destroy_node()

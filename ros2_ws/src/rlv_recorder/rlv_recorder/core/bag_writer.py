@@ -168,6 +168,16 @@ class BagWriter:
         """True once ``name`` has been registered."""
         return name in self._topics
 
+    def fill_offered_qos(self, name, qos_profiles):
+        """Set a topic's ``offered_qos_profiles`` if it is still empty (known only later).
+
+        Goes into ``metadata.yaml`` and the MCAP's rosbag2 metadata record written at close;
+        the channel record keeps what was known when the topic was registered.
+        """
+        topic = self._topics.get(name)
+        if topic is not None and qos_profiles and not qos_yaml.parse_profiles(topic.qos_yaml):
+            topic.qos_yaml = qos_yaml.dump_profiles(qos_profiles)
+
     @property
     def counts(self):
         """Messages written per topic, ``{topic: count}``."""
