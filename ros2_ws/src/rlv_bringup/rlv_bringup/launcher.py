@@ -19,8 +19,21 @@ stops it: SIGINT -> SIGTERM -> SIGKILL) and writes the summary JSON of the refer
 schema from the rows the monitor node collected, plus the node graph's speed and, in
 real-time mode, the state-to-torque latency and the missed/late steps.
 
-SIGINT / SIGTERM stop every process within 5 s and leave none behind. A node that dies or
-reports a fault ends the run with its message (naming the missing topic) and exit code 1.
+A recorded run starts no step before the recorder has matched the publisher of every
+recorded topic (the plant waits for the launcher's start gate), the plant never leads the
+recorder by more than a bounded window, and at the end the launcher compares, per topic,
+what every node published with what the recorder wrote (``recording`` in the summary): any
+difference fails the run, naming the topic.
+
+Every phase has a bound: recorder ready, start-up (first step), flight (progress at least
+every ``--stall-timeout``), end (every node exits within `END_GRACE` of the end of the
+flight), and each process's exit (SIGINT -> SIGTERM -> SIGKILL). Past a bound the launcher
+names the node, stops it, writes the summary with the cause and exits 1.
+
+SIGINT / SIGTERM stop every process within 5 s and leave none behind; the summary then has
+status ``interrupted`` and the simulated time reached, and ``recorder_stats.json`` of the bag
+says the same. A node that dies or reports a fault ends the run with its message (naming the
+missing topic) and exit code 1.
 
 Exit status: 0 flight complete; 1 a node failed, the graph stalled or the run diverged;
 2 bad input (nothing was started); 130 / 143 interrupted by SIGINT / SIGTERM.
@@ -31,9 +44,11 @@ import importlib.util
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
@@ -42,6 +57,7 @@ import yaml
 
 from rlv_bringup.core import scenarios
 from rlv_common import topics
+from rlv_common.node_main import PUBLISH_COUNTS_ENV
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
 
 EXIT_OK = 0
@@ -51,8 +67,13 @@ EXIT_BAD_INPUT = 2
 PROGRESS_TAG = 'RLV_PROGRESS'
 RECORDER_MODULE = 'rlv_recorder.recorder_node'
 RECORDER_READY_TIMEOUT = 30.0  # s
-END_GRACE = {'lockstep': 10.0, 'realtime': 1.5}  # s for the others after the plant's end
+# s for every node to exit after the end of the flight: a node waits up to
+# node_main.FLUSH_TIMEOUT (8 s) for its last messages' acknowledgements.
+END_GRACE = {'lockstep': 12.0, 'realtime': 12.0}
+STARTUP_MARGIN = 10.0  # s past --startup-timeout: the plant's own message comes first
+STALL_MARGIN = 5.0  # s past --stall-timeout: the nodes' own watchdogs report first
 STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
+RECORDER_STOP_GRACE = (30.0, 3.0, 1.0)  # the recorder drains and closes its bag first
 CLOCK_DECIMATION = 10  # /clock every 10 steps = 10 Hz sim (docs/node-graph.md)
 
 
@@ -173,9 +194,17 @@ class GraphRun:
         self.progress = None
         self.failure = None
         self.wall = None
-        self.total_wall = None
         self._interrupt = None
         self._shm_before = shm_snapshot()
+        # Files that only pass information between the launcher and its nodes.
+        self.control_dir = tempfile.mkdtemp(prefix='rlv-run-')
+        self.counts_dir = os.path.join(self.control_dir, 'published')
+        os.makedirs(self.counts_dir)
+        self.gate_file = os.path.join(self.control_dir, 'start.gate')
+        self.matched_file = os.path.join(self.control_dir, 'recorder.matched.json')
+        self.times = {'launch': time.monotonic()}
+        self._last_line = None
+        self._last_print = 0.0
 
     # -- signals ----------------------------------------------------------------------------
     def install_signal_handlers(self):
@@ -210,10 +239,12 @@ class GraphRun:
         return ' | '.join(lines[-count:])
 
     def start_recorder(self, bag_dir):
-        ready = os.path.join(self.run_dir, 'recorder.ready')
+        ready = os.path.join(self.control_dir, 'recorder.ready')
         log_time = 'sim' if self.args.mode == 'lockstep' else 'wall'
         argv = [sys.executable, '-m', RECORDER_MODULE, bag_dir, '--ready-file', ready,
-                '--log-time', log_time, '--ros-args', '-r', f'__node:={topics.RECORDER}']
+                '--log-time', log_time, '--matched-file', self.matched_file,
+                '--progress-topic', topics.RECORDER_PROGRESS,
+                '--ros-args', '-r', f'__node:={topics.RECORDER}']
         proc = self._start(topics.RECORDER, argv)
         deadline = time.monotonic() + RECORDER_READY_TIMEOUT
         while not os.path.exists(ready):
@@ -227,7 +258,35 @@ class GraphRun:
             time.sleep(0.05)
         return proc
 
+    def unmatched_topics(self):
+        """Recorded topics whose publisher the recorder's subscription has not matched yet."""
+        try:
+            with open(self.matched_file, encoding='utf-8') as stream:
+                matched = json.load(stream)
+        except (OSError, ValueError):
+            matched = {}
+        return [info.name for info in topics.TOPICS if matched.get(info.name, 0) < 1]
+
+    def open_start_gate(self):
+        """Wait until the recorder matched every publisher, then let the plant run step 0."""
+        deadline = time.monotonic() + self.args.startup_timeout
+        while self.unmatched_topics():
+            self._check_interrupt()
+            self._check_processes()
+            if self.failure:
+                return
+            if time.monotonic() > deadline:
+                self.failure = (f'start-up: after {self.args.startup_timeout:g} s the recorder '
+                                'had not matched the publishers of '
+                                + ', '.join(self.unmatched_topics()))
+                return
+            time.sleep(0.05)
+        with open(self.gate_file, 'w', encoding='utf-8'):
+            pass
+        self.times['gate'] = time.monotonic()
+
     def start_graph(self, params_file):
+        os.environ[PUBLISH_COUNTS_ENV] = self.counts_dir
         if self.args.composed:
             argv = [sys.executable, '-m', 'rlv_bringup.composed', '--observer',
                     self.spec.observer, '--ros-args', '--params-file', params_file]
@@ -238,58 +297,132 @@ class GraphRun:
                         capture_progress=(name == topics.MONITOR))
 
     # -- the run ----------------------------------------------------------------------------
+    def _graph(self):
+        return [proc for proc in self.procs if proc.name != topics.RECORDER]
+
+    def _check_processes(self):
+        """Set `failure` when a process failed (or the recorder ended before the end)."""
+        for proc in self.procs:
+            code = proc.poll()
+            if code not in (None, 0):
+                self.failure = self._describe_failure(proc, code)
+                return
+            if code == 0 and proc.name == topics.RECORDER:
+                self.failure = 'the recorder exited before the end of the flight'
+                return
+
+    def _rows(self):
+        latest = self.progress.latest if self.progress is not None else None
+        if latest is None:
+            return 0, None
+        rows, steps, _wall, received = latest
+        return (received if self.args.mode == 'realtime' else rows), steps
+
     def wait(self):
-        """Wait for the end of the flight; sets `failure` when a node failed."""
-        t0 = time.perf_counter()
-        last_print = 0.0
-        plant_done_at = None
-        graph = [proc for proc in self.procs if proc.name != topics.RECORDER]
+        """Wait for the start, the flight and the end; sets `failure` past any bound."""
+        args = self.args
+        started_at = time.monotonic()
+        startup_bound = args.startup_timeout + STARTUP_MARGIN
+        stall_bound = args.stall_timeout + STALL_MARGIN
+        last_rows, last_change = -1, started_at
         while True:
             self._check_interrupt()
             time.sleep(0.05)
-            for proc in self.procs:
-                code = proc.poll()
-                if code not in (None, 0):
-                    self.failure = self._describe_failure(proc, code)
-                    return
-                if code == 0 and proc.name == topics.RECORDER:
-                    self.failure = 'the recorder exited before the end of the flight'
-                    return
+            now = time.monotonic()
+            self._check_processes()
+            if self.failure:
+                return
+            graph = self._graph()
             if all(proc.poll() == 0 for proc in graph):
                 break
-            plant = graph[0]
-            if plant.poll() == 0 and plant_done_at is None:
-                plant_done_at = time.monotonic()
-            if plant_done_at is not None and \
-                    time.monotonic() - plant_done_at > END_GRACE[self.args.mode]:
-                break  # real time: some reactive node waits for a step that never comes
-            now = time.perf_counter() - t0
-            if not self.args.quiet and now - last_print >= 2.0:
-                last_print = now
+            rows, steps = self._rows()
+            if rows != last_rows:
+                last_rows, last_change = rows, now
+                if rows > 0 and 'first_step' not in self.times:
+                    self.times['first_step'] = now
+            flight_over = (steps is not None and rows >= steps) or graph[0].poll() == 0
+            if flight_over and 'end' not in self.times:
+                self.times['end'] = now
+            if 'end' in self.times:
+                if now - self.times['end'] > END_GRACE[args.mode]:
+                    running = [proc.name for proc in graph if proc.poll() is None]
+                    self.failure = (f'end: node {", ".join(running)} did not exit within '
+                                    f'{END_GRACE[args.mode]:g} s of the end of the flight')
+                    return
+            elif 'first_step' not in self.times:
+                if now - started_at > startup_bound:
+                    self.failure = (f'start-up: no step after {startup_bound:g} s; nodes '
+                                    f'still starting: {self._running_names(graph)}')
+                    return
+            elif now - last_change > stall_bound:
+                self.failure = (f'flight: no progress for {stall_bound:g} s at step {rows}; '
+                                f'nodes running: {self._running_names(graph)}')
+                return
+            if not args.quiet:
                 self._print_progress()
-        self.total_wall = time.perf_counter() - t0
-        # The flight's wall time: from the first row to the last (start-up excluded), as the
-        # reference loop's wall time excludes building the loop.
-        latest = self.progress.latest if self.progress is not None else None
+        self.times['exited'] = time.monotonic()
         if self.progress is not None:
             self.progress.join(timeout=2.0)
-            latest = self.progress.latest or latest
-        self.wall = latest[2] if latest and latest[2] > 0 else self.total_wall
-        if not self.args.quiet:
+        latest = self.progress.latest if self.progress is not None else None
+        # The flight's own wall time: the monitor's, from the first row to the last; in real
+        # time the plant's (rows may stay incomplete, the monitor then never reaches 100 %).
+        self.wall = latest[2] if latest and latest[2] > 0 else float('nan')
+        if args.mode == 'realtime':
+            self.wall = self.realtime_report().get('flight_wall_s', self.wall)
+        if not args.quiet:
             self._print_progress()
+
+    def realtime_report(self):
+        """The plant's real-time report (latency, deadlines, flight wall), {} if none."""
+        path = os.path.join(self.control_dir, 'latency.json')
+        try:
+            with open(path, encoding='utf-8') as stream:
+                return json.load(stream)
+        except (OSError, ValueError):
+            return {}
+
+    @staticmethod
+    def _running_names(procs):
+        return ', '.join(proc.name for proc in procs if proc.poll() is None) or 'none'
+
+    def timing(self):
+        """Start-up, flight and shut-down wall times [s] of the run (None when not reached)."""
+        times = self.times
+        start = times.get('gate', times.get('launch'))
+
+        def between(a, b):
+            return round(times[b] - times[a], 3) if a in times and b in times else None
+        return {
+            'startup_s': between('launch', 'first_step'),
+            'startup_after_recorder_matched_s': (round(times['first_step'] - start, 3)
+                                                 if 'first_step' in times and 'gate' in times
+                                                 else None),
+            'flight_wall_s': self.wall,
+            'shutdown_s': between('end', 'stopped'),
+            'total_s': between('launch', 'stopped'),
+        }
 
     def _print_progress(self):
         if self.progress is None or self.progress.latest is None:
-            print('run_sim: waiting for the graph to start ...', file=sys.stderr, flush=True)
+            line = 'run_sim: waiting for the graph to start ...'
+        else:
+            rows, steps, wall, received = self.progress.latest
+            if self.args.mode == 'realtime':
+                rows = received  # rows may stay incomplete in real time (missed steps)
+            t_sim = rows * self.spec.dt
+            rtf = t_sim / wall if wall > 0 else math.inf
+            line = (f'run_sim: t = {t_sim:8.2f} s / {steps * self.spec.dt:g} s '
+                    f'({100.0 * rows / steps:5.1f} %)  wall {wall:7.1f} s  RTF {rtf:6.2f}x')
+            key = (rows, steps)
+            if key == self._last_line or (time.monotonic() - self._last_print < 2.0
+                                          and rows < steps):
+                return
+            self._last_line, self._last_print = key, time.monotonic()
+            print(line, file=sys.stderr, flush=True)
             return
-        rows, steps, wall, received = self.progress.latest
-        if self.args.mode == 'realtime':
-            rows = received  # rows may stay incomplete in real time (missed steps)
-        t_sim = rows * self.spec.dt
-        rtf = t_sim / wall if wall > 0 else math.inf
-        print(f'run_sim: t = {t_sim:8.2f} s / {steps * self.spec.dt:g} s '
-              f'({100.0 * rows / steps:5.1f} %)  wall {wall:7.1f} s  RTF {rtf:6.2f}x',
-              file=sys.stderr, flush=True)
+        if self._last_line is None:
+            self._last_line, self._last_print = (), time.monotonic()
+            print(line, file=sys.stderr, flush=True)
 
     def _describe_failure(self, proc, code):
         how = f'was killed by {signal.Signals(-code).name}' if code < 0 else \
@@ -306,11 +439,51 @@ class GraphRun:
         return message
 
     def stop(self):
-        killed = stop_all(self.procs, STOP_GRACE)
+        """Stop every process: the graph first, then the recorder (it drains what is left).
+
+        A graph node that needed a signal after a complete flight is a failure, named.
+        """
+        graph = self._graph()
+        recorder = [proc for proc in self.procs if proc.name == topics.RECORDER]
+        running = [proc.name for proc in graph if proc.poll() is None]
+        killed = stop_all(graph, STOP_GRACE)
+        killed += stop_all(recorder, RECORDER_STOP_GRACE)
+        if recorder and recorder[0].stopped_by not in (None, 'SIGINT') and not self.failure:
+            self.failure = (f'the recorder did not exit within {RECORDER_STOP_GRACE[0]:g} s '
+                            f'of SIGINT (stopped by {recorder[0].stopped_by})')
+        self.times['stopped'] = time.monotonic()
         if killed or any(proc.returncode == -signal.SIGKILL for proc in self.procs):
             # Only files that appeared during this run and whose owner is provably dead.
             clean_zombie_shm(self._shm_before)
+        if running and self.failure:
+            how = {proc.name: proc.stopped_by for proc in graph if proc.name in running}
+            self.failure += '; stopped: ' + ', '.join(f'{name} by {sig}'
+                                                      for name, sig in how.items())
         return killed
+
+    def cleanup(self):
+        """Remove the launcher's control files (gate, matched topics, publish counts)."""
+        os.environ.pop(PUBLISH_COUNTS_ENV, None)
+        shutil.rmtree(self.control_dir, ignore_errors=True)
+
+    def published_counts(self):
+        """``({topic: published}, [nodes without a report])`` summed over every node."""
+        counts, missing = {}, []
+        names = ['composed'] if self.args.composed else \
+            [name for name, *_ in node_specs(self.spec.observer, self.args.mode)]
+        reports = {}
+        for entry in os.listdir(self.counts_dir):
+            if entry.endswith('.json'):
+                with open(os.path.join(self.counts_dir, entry), encoding='utf-8') as stream:
+                    reports[entry[:-5]] = json.load(stream)
+        if not self.args.composed:
+            missing = [name for name in names if name not in reports]
+        elif not reports:
+            missing = names
+        for report in reports.values():
+            for topic, count in report.items():
+                counts[topic] = counts.get(topic, 0) + count
+        return counts, missing
 
 
 def default_run_dir():
@@ -440,44 +613,157 @@ def main(argv=None):
 
 def execute(run, bag_dir):
     """Start, wait, stop and report one run; returns the exit status."""
+    try:
+        return _execute(run, bag_dir)
+    finally:
+        run.cleanup()
+
+
+def _execute(run, bag_dir):
     args, spec = run.args, run.spec
-    rows_path = os.path.join(run.run_dir, 'rows.npy')
-    latency_path = os.path.join(run.run_dir, 'latency.json')
+    rows_path = os.path.join(run.control_dir, 'rows.npy')
+    latency_path = os.path.join(run.control_dir, 'latency.json')
     expected = [name for name in topics.CONTROL_NODES[1:]] + [topics.MONITOR]
     if bag_dir:
         expected.append(topics.RECORDER)
     graph_params = {'mode': args.mode, 'duration': spec.duration_s,
                     'stall_timeout': args.stall_timeout, 'codec': args.codec}
-    node_extra = {
-        topics.PLANT: {'expected_nodes': expected, 'latency_report': latency_path,
-                       'startup_timeout': args.startup_timeout,
-                       'flow_control_topic': topics.MONITOR_PROGRESS,
-                       'clock_decimation': clock_decimation(args, bag_dir)},
-        topics.MONITOR: {'output': rows_path},
-    }
+    plant_extra = {'expected_nodes': expected, 'latency_report': latency_path,
+                   'startup_timeout': args.startup_timeout,
+                   'flow_control_topic': topics.MONITOR_PROGRESS,
+                   'clock_decimation': clock_decimation(args, bag_dir)}
+    if bag_dir:
+        plant_extra.update({'start_gate_file': run.gate_file,
+                            'recorder_progress_topic': topics.RECORDER_PROGRESS})
+    node_extra = {topics.PLANT: plant_extra, topics.MONITOR: {'output': rows_path}}
     params_file = write_params_file(os.path.join(run.run_dir, 'params.yaml'), spec,
                                     graph_params, node_extra)
     code = EXIT_OK
+    interrupted = None
     try:
         if bag_dir:
             run.start_recorder(bag_dir)
         run.start_graph(params_file)
-        run.wait()
+        if bag_dir:
+            run.open_start_gate()
+        if not run.failure:
+            run.wait()
     except Interrupted as err:
-        run.stop()
-        _error(f'interrupted by {err}; every process was stopped')
-        return 128 + err.signum
+        interrupted = err
     except RuntimeError as err:
         run.failure = str(err)
     finally:
         run.stop()
+    if interrupted is not None:
+        return report_interrupted(run, rows_path, bag_dir, interrupted)
+    recording = compare_recording(run, bag_dir) if bag_dir else None
+    if recording and recording['differences'] and not run.failure:
+        first = recording['differences'][0]
+        run.failure = (f'recording incomplete: {first["topic"]}: published '
+                       f'{first["published"]}, written {first["written"]}'
+                       + (f' (and {len(recording["differences"]) - 1} more topics)'
+                          if len(recording['differences']) > 1 else ''))
     if run.failure:
         _error(run.failure)
         code = EXIT_RUN_FAILED
-    return report(run, rows_path, latency_path, bag_dir, code)
+    return report(run, rows_path, latency_path, bag_dir, code, recording)
 
 
-def report(run, rows_path, latency_path, bag_dir, code):
+def compare_recording(run, bag_dir):
+    """Per topic: published (every node's own count) against written (the recorder's)."""
+    stats_path = os.path.join(bag_dir, 'recorder_stats.json')
+    try:
+        with open(stats_path, encoding='utf-8') as stream:
+            written = json.load(stream).get('written', {})
+    except (OSError, ValueError):
+        return {'complete': False, 'differences': [], 'topics': {},
+                'error': f'no readable {stats_path}'}
+    published, missing = run.published_counts()
+    published = {name: count for name, count in published.items() if recorded_topic(name)}
+    names = sorted(set(published) | set(written))
+    table = {name: {'published': published.get(name), 'written': written.get(name, 0)}
+             for name in names}
+    differences = [{'topic': name, **row} for name, row in table.items()
+                   if row['published'] is not None and row['published'] != row['written']]
+    differences += [{'topic': name, **row} for name, row in table.items()
+                    if row['published'] is None and not missing]
+    if missing and not run.failure:
+        run.failure = f'no publish counts from node {", ".join(missing)}'
+    return {'complete': not differences and not missing, 'differences': differences,
+            'nodes_without_counts': missing, 'topics': table}
+
+
+def recorded_topic(name):
+    """True for the topics the recorder records by default (/clock and /rlv/...)."""
+    return name == topics.CLOCK or name.startswith('/rlv/')
+
+
+def _sim_time_reached(run):
+    latest = run.progress.latest if run.progress is not None else None
+    return (latest[0] * run.spec.dt) if latest else 0.0
+
+
+def report_interrupted(run, rows_path, bag_dir, err):
+    """Summary (status ``interrupted``, the time reached) and a note in the bag's stats."""
+    from rlv_bringup.core import summary as summary_mod
+    args, spec = run.args, run.spec
+    reached = _sim_time_reached(run)
+    message = (f'interrupted by {err} at t = {reached:.2f} s of {spec.duration_s:g} s')
+    _error(f'{message}; every process was stopped')
+    if bag_dir:
+        mark_bag_interrupted(bag_dir, message, reached, spec.duration_s)
+    summary = None
+    if os.path.exists(rows_path):
+        try:
+            series = load_rows(rows_path)
+            if len(series):
+                summary = summary_mod.summarize(series, spec.as_dict(), run.wall or math.nan,
+                                                status='interrupted', message=message)
+        except (ValueError, IndexError):
+            summary = None
+    if summary is None:
+        summary = {'status': 'interrupted', 'message': message,
+                   'scenario': summary_mod.json_safe(spec.as_dict()),
+                   'duration_s': spec.duration_s}
+    summary['sim_time_reached_s'] = reached
+    summary['node_graph'] = _graph_block(run, bag_dir, None)
+    summary_path = args.summary or os.path.join(run.run_dir, 'summary.json')
+    summary_mod.write_summary(summary_mod.json_safe(summary), summary_path)
+    if not args.quiet:
+        print(f'run_sim: interrupted; summary {summary_path}', file=sys.stderr)
+    return 128 + err.signum
+
+
+def mark_bag_interrupted(bag_dir, message, reached, duration):
+    """Say in ``recorder_stats.json`` (printed by bag_info) that the flight was cut short."""
+    path = os.path.join(bag_dir, 'recorder_stats.json')
+    try:
+        with open(path, encoding='utf-8') as stream:
+            stats = json.load(stream)
+    except (OSError, ValueError):
+        return
+    stats['status'] = f'{stats.get("status", "unknown")}, run {message}'
+    stats['run'] = {'status': 'interrupted', 'sim_time_reached_s': reached,
+                    'duration_s': duration}
+    with open(path + '.tmp', 'w', encoding='utf-8') as stream:
+        json.dump(stats, stream, indent=2, sort_keys=True)
+    os.replace(path + '.tmp', path)
+
+
+def _graph_block(run, bag_dir, steps):
+    args, spec = run.args, run.spec
+    wall = run.wall
+    return {
+        'mode': args.mode, 'composed': bool(args.composed),
+        'processes': 1 if args.composed else len(node_specs(spec.observer, args.mode)),
+        'recorded_to': bag_dir, 'run_dir': run.run_dir, 'steps': steps,
+        'steps_per_s': steps / wall if steps and wall and wall > 0 else None,
+        'timing': run.timing(),
+        'clock_decimation': clock_decimation(args, bag_dir), 'codec': args.codec,
+    }
+
+
+def report(run, rows_path, latency_path, bag_dir, code, recording=None):
     """Write the summary (and CSV) from the monitor's rows; returns the exit status."""
     from rlv_bringup.core import summary as summary_mod
     args, spec = run.args, run.spec
@@ -497,14 +783,9 @@ def report(run, rows_path, latency_path, bag_dir, code):
     summary = summary_mod.summarize(series, spec.as_dict(), wall, status=status,
                                     message=message or None)
     steps = len(series)
-    summary['node_graph'] = {
-        'mode': args.mode, 'composed': bool(args.composed),
-        'processes': 1 if args.composed else len(node_specs(spec.observer, args.mode)),
-        'recorded_to': bag_dir, 'run_dir': run.run_dir, 'steps': steps,
-        'steps_per_s': steps / wall if wall and wall > 0 else None,
-        'wall_with_startup_s': run.total_wall,
-        'clock_decimation': clock_decimation(args, bag_dir), 'codec': args.codec,
-    }
+    summary['node_graph'] = _graph_block(run, bag_dir, steps)
+    if recording is not None:
+        summary['recording'] = recording
     if args.mode == 'realtime' and os.path.exists(latency_path):
         with open(latency_path, encoding='utf-8') as stream:
             summary['realtime'] = json.load(stream)
@@ -518,15 +799,57 @@ def report(run, rows_path, latency_path, bag_dir, code):
     if args.timeseries:
         series.to_csv(args.timeseries)
     if not args.quiet:
-        print(f'run_sim: {status}: {steps} steps in {wall:.2f} s wall; summary {summary_path}',
-              file=sys.stderr)
-        if 'realtime' in summary:
-            latency = summary['realtime']['latency']
-            print(f"run_sim: state-to-torque latency median {latency['median_ms']} ms, "
-                  f"p99 {latency['p99_ms']} ms, max {latency['max_ms']} ms; missed "
-                  f"{summary['realtime']['missed_count']}, late "
-                  f"{summary['realtime']['late_count']} steps", file=sys.stderr)
+        print_headline(summary, summary_path, args.timeseries, bag_dir, run.run_dir)
     return code
+
+
+def _axes(block, fmt='{:.4g}'):
+    if not block:
+        return 'n/a'
+    return ', '.join(f'{key} {fmt.format(value) if value is not None else "n/a"}'
+                     for key, value in block.items())
+
+
+def print_headline(summary, summary_path, timeseries, bag_dir, run_dir, stream=None):
+    """The run's headline figures (Table 4 row, convergence, torque, speed, files)."""
+    stream = stream or sys.stderr
+    graph = summary['node_graph']
+    timing = graph['timing']
+    torque = summary.get('torque') or {}
+    conv = summary.get('convergence_time_s') or {}
+    lines = [
+        f"run_sim: {summary['status']}" + (f": {summary['message']}"
+                                           if summary.get('message') else ''),
+        f"  max |attitude error| [deg] (Table 4): "
+        f"{_axes(summary.get('max_abs_attitude_error_deg'))}",
+        f"  after convergence [deg]: "
+        f"{_axes(summary.get('max_abs_attitude_error_after_convergence_deg'))}",
+        f"  convergence time [s]: outer {_fmt_s(conv.get('outer'))}, inner "
+        f"{_fmt_s(conv.get('inner'))}",
+        f"  peak |torque| [N m]: {_axes(summary.get('max_abs_torque_Nm'))}; "
+        f"demand/limit {_axes(torque.get('demand_over_limit'), '{:.3g}')}",
+        f"  speed: {graph['steps']} steps, flight {_fmt_s(timing['flight_wall_s'])} wall "
+        f"(RTF {summary.get('real_time_factor') or 0:.2f}x); start-up "
+        f"{_fmt_s(timing['startup_s'])}, shut-down {_fmt_s(timing['shutdown_s'])}",
+    ]
+    if 'realtime' in summary:
+        rt = summary['realtime']
+        latency = rt['latency']
+        lines.append(f"  state-to-torque latency median {latency['median_ms']} ms, p99 "
+                     f"{latency['p99_ms']} ms, max {latency['max_ms']} ms; missed "
+                     f"{rt['missed_count']}, late {rt['late_count']} steps")
+    recording = summary.get('recording')
+    if recording:
+        lines.append(f"  recording: {'every published message written' if recording['complete'] else 'INCOMPLETE'}"
+                     f" ({len(recording['topics'])} topics)")
+    lines.append(f'  files: summary {summary_path}; run folder {run_dir}'
+                 + (f'; bag {bag_dir}' if bag_dir else '')
+                 + (f'; time series {timeseries}' if timeseries else ''))
+    print('\n'.join(lines), file=stream, flush=True)
+
+
+def _fmt_s(value):
+    return 'n/a' if value is None or not math.isfinite(value) else f'{value:.2f} s'
 
 
 def _truncate(series, rows):

@@ -74,13 +74,13 @@ class GraphNode(Node):
     """Node base: parameter helpers, a wall-clock timer factory, and finish/fail."""
 
     def __init__(self, node_name, **kwargs):
+        self.published = collections.Counter()  # Node.__init__ already creates publishers
         super().__init__(node_name, **kwargs)
         self.done = False
         self.exit_code = EXIT_OK
         self.fault_message = ''
         self._wall_clock = Clock(clock_type=ClockType.STEADY_TIME)
         self._done_listeners = []
-        self.published = collections.Counter()
 
     def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
         """rclpy's publisher whose ``publish`` also counts the messages of its topic."""

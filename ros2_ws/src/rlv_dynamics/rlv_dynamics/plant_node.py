@@ -335,6 +335,7 @@ class PlantNode(GraphNode):
     def _write_latency_report(self):
         report = self._rt.report()
         report['rejected_torques'] = self.rejected
+        report['flight_wall_s'] = round(time.perf_counter() - self.t_start, 4)
         self.get_logger().info(
             'real time: state-to-torque latency median {median_ms} ms, p99 {p99_ms} ms, max '
             '{max_ms} ms; missed deadlines {missed_count}, late ticks {late_count}'.format(
