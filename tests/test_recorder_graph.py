@@ -40,7 +40,8 @@ def run_sim(tmp_path, duration, scenario='proposed'):
     result = subprocess.run(
         [sys.executable, '-m', 'rlv_bringup.launcher', '--scenario', scenario,
          '--duration', str(duration), '--record', str(bag), '--run-dir', str(run_dir),
-         '--quiet'], capture_output=True, text=True, timeout=600, env=dict(os.environ))
+         '--timeseries', str(run_dir / 'rows.csv'), '--quiet'],
+        capture_output=True, text=True, timeout=600, env=dict(os.environ))
     assert result.returncode == 0, result.stdout + result.stderr
     return bag, run_dir
 
@@ -75,6 +76,15 @@ def test_sixty_second_lockstep_flight_is_recorded_completely(tmp_path, ros_domai
         assert stamps_of(reader, topic) == [k * DT_NS for k in range(steps + 1)], topic
     stats = json.loads((bag / 'recorder_stats.json').read_text())
     assert stats['received'] == {n: i.count for n, i in reader.topics.items()}
+    # The launcher's own comparison: every node's publish count equals the written count.
+    recording = json.loads((run_dir / 'summary.json').read_text())['recording']
+    assert recording['complete'], recording['differences']
+    assert recording['topics']['/clock'] == {'published': steps, 'written': steps}
+    # Every topic's offered QoS is known at close, even when subscribed before its publisher.
+    import yaml
+    metadata = yaml.safe_load((bag / 'metadata.yaml').read_text())
+    for entry in metadata['rosbag2_bagfile_information']['topics_with_message_count']:
+        assert entry['topic_metadata']['offered_qos_profiles'], entry['topic_metadata']
     # Independent readers decode the same attitude values as our reader + rclpy.
     ours_t, ours = read_vectors(reader, '/rlv/state/attitude')
     store = get_typestore(Stores.EMPTY)
@@ -93,7 +103,7 @@ def test_sixty_second_lockstep_flight_is_recorded_completely(tmp_path, ros_domai
     # The monitor's rows (what the graph published, seen by another subscriber) agree.
     series = bag_to_timeseries(bag)
     assert len(series) == steps
-    from rlv_bringup.launcher import load_rows
-    monitor = load_rows(str(run_dir / 'rows.npy'))
+    from rlv_bringup.core.timeseries import TimeSeries
+    monitor = TimeSeries.from_csv(str(run_dir / 'rows.csv'))
     for column in ('alpha', 'beta', 'gamma', 'wx', 'M_x', 'Df_hat_y', 'Dd_true_z'):
         np.testing.assert_array_equal(monitor[column][:steps], series[column], column)

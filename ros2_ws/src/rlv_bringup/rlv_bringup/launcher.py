@@ -320,6 +320,12 @@ class GraphRun:
 
     def wait(self):
         """Wait for the start, the flight and the end; sets `failure` past any bound."""
+        try:
+            self._wait()
+        finally:
+            self._flight_wall()
+
+    def _wait(self):
         args = self.args
         started_at = time.monotonic()
         startup_bound = args.startup_timeout + STARTUP_MARGIN
@@ -363,14 +369,17 @@ class GraphRun:
         self.times['exited'] = time.monotonic()
         if self.progress is not None:
             self.progress.join(timeout=2.0)
+        if not args.quiet:
+            self._print_progress()
+
+    def _flight_wall(self):
+        args = self.args
         latest = self.progress.latest if self.progress is not None else None
         # The flight's own wall time: the monitor's, from the first row to the last; in real
         # time the plant's (rows may stay incomplete, the monitor then never reaches 100 %).
         self.wall = latest[2] if latest and latest[2] > 0 else float('nan')
         if args.mode == 'realtime':
             self.wall = self.realtime_report().get('flight_wall_s', self.wall)
-        if not args.quiet:
-            self._print_progress()
 
     def realtime_report(self):
         """The plant's real-time report (latency, deadlines, flight wall), {} if none."""
