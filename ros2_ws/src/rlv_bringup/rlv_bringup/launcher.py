@@ -287,6 +287,7 @@ class GraphRun:
 
     def start_graph(self, params_file):
         os.environ[PUBLISH_COUNTS_ENV] = self.counts_dir
+        self.times['graph_started'] = time.monotonic()
         if self.args.composed:
             argv = [sys.executable, '-m', 'rlv_bringup.composed', '--observer',
                     self.spec.observer, '--ros-args', '--params-file', params_file]
@@ -406,6 +407,7 @@ class GraphRun:
             'startup_after_recorder_matched_s': (round(times['first_step'] - start, 3)
                                                  if 'first_step' in times and 'gate' in times
                                                  else None),
+            'recorder_matched_after_s': between('graph_started', 'gate'),
             'flight_wall_s': self.wall,
             'shutdown_s': between('end', 'stopped'),
             'total_s': between('launch', 'stopped'),
