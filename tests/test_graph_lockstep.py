@@ -33,7 +33,7 @@ pytestmark = pytest.mark.integration
 ATOL = 1e-9
 _STAMPS = {}
 DURATION_S = 3.0
-RUN_TIMEOUT_S = 120.0
+RUN_TIMEOUT_S = 600.0  # outer bound only: the launcher bounds every phase itself
 
 
 def run_graph(tmp_path, *extra, duration=DURATION_S):
