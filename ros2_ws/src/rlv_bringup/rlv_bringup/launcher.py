@@ -70,6 +70,9 @@ RECORDER_READY_TIMEOUT = 30.0  # s
 # s for every node to exit after the end of the flight: a node waits up to
 # node_main.FLUSH_TIMEOUT (8 s) for its last messages' acknowledgements.
 END_GRACE = {'lockstep': 12.0, 'realtime': 12.0}
+# s: real time, the others wait for steps the plant's clock never gave them (missed steps);
+# after this they are stopped with SIGINT, which is normal; needing SIGTERM is a failure.
+REALTIME_LINGER = 1.5
 STARTUP_MARGIN = 10.0  # s past --startup-timeout: the plant's own message comes first
 STALL_MARGIN = 5.0  # s past --stall-timeout: the nodes' own watchdogs report first
 STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
@@ -351,6 +354,9 @@ class GraphRun:
             if flight_over and 'end' not in self.times:
                 self.times['end'] = now
             if 'end' in self.times:
+                if args.mode == 'realtime' and graph[0].poll() == 0 and \
+                        now - self.times['end'] > REALTIME_LINGER:
+                    break
                 if now - self.times['end'] > END_GRACE[args.mode]:
                     running = [proc.name for proc in graph if proc.poll() is None]
                     self.failure = (f'end: node {", ".join(running)} did not exit within '
@@ -466,10 +472,14 @@ class GraphRun:
         if killed or any(proc.returncode == -signal.SIGKILL for proc in self.procs):
             # Only files that appeared during this run and whose owner is provably dead.
             clean_zombie_shm(self._shm_before)
+        how = {proc.name: proc.stopped_by for proc in graph if proc.name in running}
         if running and self.failure:
-            how = {proc.name: proc.stopped_by for proc in graph if proc.name in running}
             self.failure += '; stopped: ' + ', '.join(f'{name} by {sig}'
                                                       for name, sig in how.items())
+        elif any(sig not in (None, 'SIGINT') for sig in how.values()):
+            self.failure = 'end: ' + ', '.join(f'node {name} did not exit on SIGINT (stopped '
+                                               f'by {sig})' for name, sig in how.items()
+                                               if sig != 'SIGINT')
         return killed
 
     def cleanup(self):
