@@ -95,7 +95,7 @@ def node_specs(observer, mode):
 
 
 def recorder_available():
-    """True when engineer E's recorder node is installed (``rlv_recorder.recorder_node``)."""
+    """True when the recorder node is installed (``rlv_recorder.recorder_node``)."""
     try:
         return importlib.util.find_spec(RECORDER_MODULE) is not None
     except ImportError:
@@ -861,8 +861,9 @@ def print_headline(summary, summary_path, timeseries, bag_dir, run_dir, stream=N
                      f"{rt['missed_count']}, late {rt['late_count']} steps")
     recording = summary.get('recording')
     if recording:
-        lines.append(f"  recording: {'every published message written' if recording['complete'] else 'INCOMPLETE'}"
-                     f" ({len(recording['topics'])} topics)")
+        verdict = 'every published message written' if recording['complete'] else \
+            'INCOMPLETE'
+        lines.append(f"  recording: {verdict} ({len(recording['topics'])} topics)")
     lines.append(f'  files: summary {summary_path}; run folder {run_dir}'
                  + (f'; bag {bag_dir}' if bag_dir else '')
                  + (f'; time series {timeseries}' if timeseries else ''))

@@ -3,7 +3,7 @@
 ``rclpy.init``; build the node; spin; ``except (KeyboardInterrupt, ExternalShutdownException)``;
 ``finally: destroy_node(); rclpy.try_shutdown()``. Spinning uses
 ``rclpy.experimental.EventsExecutor`` looped with ``spin_once(timeout_sec=...)`` (it never runs
-callbacks when spun without a timeout, design notes sec. 7) with
+callbacks when spun without a timeout) with
 ``spin_until_future_complete(done, timeout_sec=...)``: the executor dispatches events in C++
 until a node ends (`GraphNode.finish` / `fail` complete the future), instead of returning to a
 Python loop after every callback (measured: half the per-message cost of a
@@ -49,8 +49,8 @@ EXIT_NON_FINITE = 4
 SPIN_TIMEOUT = 0.5  # s: re-checks rclpy.ok() (shutdown also wakes the executor at once)
 # s: the most a finishing node waits for its last messages' acks. It returns as soon as every
 # subscriber acknowledged (measured: ~2.8 s, the readers ack the last samples on the writer's
-# next heartbeat; the former 2 s limit therefore always expired unconfirmed); a sample lost on the way (e.g. a shared-memory queue overflow in a
-# burst) is repaired only after the writer's next heartbeat (Fast DDS: every 3 s), so this must
+# next heartbeat; a 2 s limit therefore always expired unconfirmed); a sample lost on the
+# way (e.g. a shared-memory queue overflow in a burst) is repaired only after the writer's next heartbeat (Fast DDS: every 3 s), so this must
 # exceed that period, and stay below the monitor's 10 s stall timeout. At 2 s a 2 s flight that
 # finished in 0.4 s wall took an unrepaired truth sample with it (monitor stalled at step 147).
 FLUSH_TIMEOUT = 8.0

@@ -1,6 +1,6 @@
 """Plant simulator node (``rlv_plant``): the 6-DOF truth model on the node graph.
 
-Lockstep (default, design notes sec. 4): the plant owns simulated time. It publishes
+Lockstep (default): the plant owns simulated time. It publishes
 ``/clock`` and the state of step k (stamped t_k = k dt), waits for the torque stamped t_k,
 publishes the truth lumped terms of step k, integrates to k+1 (RK4, torque held) and
 publishes the next state. It starts only when every expected node is in the graph and every
