@@ -7,6 +7,8 @@
   (8 runs: a race lost in half the start-ups passes all 8 with probability 1/256): every
   per-step topic of the bag starts at step 0 and the launcher's per-topic comparison of
   published and written counts is complete. The progress lines are printed once each.
+- A slow recorder (its writer delayed) slows the flight (flow-control window) and loses
+  nothing.
 - The comparison itself fails the run naming the topic on any difference.
 """
 import json
@@ -70,6 +72,30 @@ def test_recorded_runs_hold_every_step_from_step_0(tmp_path, ros_domain_id):
         assert proc.stderr.count('100.0 %') == 1, proc.stderr
         assert proc.stderr.count('waiting for the graph to start') <= 1, proc.stderr
         assert 'speed: 100 steps' in proc.stderr and 'max |attitude error|' in proc.stderr
+
+
+@pytest.mark.integration
+def test_a_slow_recorder_slows_the_flight_instead_of_losing_samples(tmp_path, ros_domain_id):
+    """The plant never leads the recorder's written /clock by more than its window.
+
+    The recorder's writer is made slow (test-only ``RLV_TEST_RECORDER_CLOCK_DELAY_S``: a sleep
+    per /clock), the window is 20 steps: the flight cannot end before the writer has taken
+    all but the last window of /clock messages, so its wall time is at least (steps - 20 -
+    slack) x delay, far above what the graph needs alone, and nothing is lost.
+    """
+    from ros_helpers import installed_param_file
+    params = tmp_path / 'params.yaml'
+    text = open(installed_param_file('paper.yaml'), encoding='utf-8').read()
+    params.write_text(text.replace('rlv_plant:\n  ros__parameters:\n',
+                                   'rlv_plant:\n  ros__parameters:\n    max_lead_steps: 20\n', 1))
+    steps, delay = 200, 0.04  # the graph alone needs ~2 s wall for 200 steps here
+    proc, summary, _ = _launch(tmp_path, 'slow', '--duration', str(steps / 100), '--params',
+                               str(params), '--record', str(tmp_path / 'slow_bag'), '--quiet',
+                               env={'RLV_TEST_RECORDER_CLOCK_DELAY_S': str(delay)})
+    assert proc.returncode == 0, proc.stderr
+    assert summary['recording']['complete'], summary['recording']['differences']
+    assert summary['recording']['topics']['/clock']['written'] == steps
+    assert summary['node_graph']['timing']['flight_wall_s'] >= (steps - 40) * delay
 
 
 def _fake_run(tmp_path, published, written):

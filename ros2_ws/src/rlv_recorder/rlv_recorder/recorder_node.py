@@ -57,6 +57,8 @@ SUBSCRIPTION_DEPTH = 5000
 DRAIN_QUIET_S = 0.2
 DRAIN_MAX_S = 2.0
 STATS_FILE = 'recorder_stats.json'
+# Tests only: seconds the writer thread sleeps per /clock message (a slow disk).
+WRITE_DELAY_ENV = 'RLV_TEST_RECORDER_CLOCK_DELAY_S'
 
 
 def message_class(type_name):
@@ -111,6 +113,7 @@ class WriterThread(threading.Thread):
         self.error = None
         self.written = collections.Counter()
         self._stamped = {}
+        self._clock_delay = float(os.environ.get(WRITE_DELAY_ENV, '0') or 0)
 
     def run(self):
         queue = self.queue
@@ -150,6 +153,8 @@ class WriterThread(threading.Thread):
             except stamps.StampError:
                 stamp = None
         if topic == CLOCK_TOPIC and stamp is not None:
+            if self._clock_delay:
+                time.sleep(self._clock_delay)
             self.latest_clock_ns = stamp
         if self.log_time_mode == 'wall':
             log_time = received_ns
