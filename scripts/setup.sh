@@ -4,8 +4,14 @@
 # since the last run it returns in well under a second.
 set -euo pipefail
 source "$(dirname "$0")/env.sh"
+# Exit codes (README, "Exit codes"): 0 ready, 1 an install step failed, 2 bad arguments.
 quiet_if_fresh=0
-[ "${1:-}" = "--quiet-if-fresh" ] && quiet_if_fresh=1
+case "$#:${1:-}" in
+  0:) ;;
+  1:--quiet-if-fresh) quiet_if_fresh=1 ;;
+  *) echo "setup.sh: error: unknown argument(s) $* (usage: scripts/setup.sh [--quiet-if-fresh])" >&2
+     exit 2 ;;
+esac
 cd "$RLV_ROOT"
 stamp_dir="$RLV_VENV/.rlv-stamps"
 python_bin="${PYTHON:-python3}"
@@ -15,7 +21,7 @@ filter_pip_noise() { grep -v -E "^WARNING: Location '.*' is ignored" || true; }
 req_hash=$(sha256sum requirements.txt | cut -d' ' -f1)
 package_hash() {
   find "$1" -type f \( -name '*.py' -o -name '*.xml' -o -name '*.cfg' -o -name '*.yaml' \
-    -o -name '*.csv' -o -name '*.npz' -o -name '*.json' -o -path '*/resource/*' \) \
+    -o -name '*.csv' -o -name '*.npz' -o -name '*.json' -o -name '*.in' -o -path '*/resource/*' \) \
     -not -path '*/__pycache__/*' -not -path '*/build/*' -not -path '*.egg-info/*' -print0 \
     | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1
 }
@@ -61,7 +67,7 @@ if [ ${#stale[@]} -gt 0 ]; then
     --force-reinstall "${stale[@]}" 2>&1 | filter_pip_noise
   rm -rf ros2_ws/src/*/build ros2_ws/src/*/*.egg-info
 fi
-AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder" \
+AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder, rlv_analysis" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }
 # Stamp the hashes taken BEFORE the install: a file edited meanwhile makes the next run reinstall.
 for p in "${stale[@]}"; do echo "${new_hash[$(basename "$p")]}" > "$stamp_dir/pkg-$(basename "$p")"; done

@@ -9,6 +9,7 @@ import math
 
 from rlv_common.core import param_values
 from rlv_common.core.params import ParamFileError
+from rlv_common.core.vehicle_defaults import TORQUE_LIMIT_NM
 
 from rlv_dynamics.core.disturbance import (DEFAULT_AMPLITUDE, DEFAULT_ANGULAR_FREQUENCY,
                                             DEFAULT_BIAS, DEFAULT_PHASE,
@@ -20,7 +21,7 @@ DEG = math.pi / 180.0
 PARAMETER_DEFAULTS = {
     'vehicle_file': '',                      # '' = packaged data/horus2b.yaml
     'dt': 0.01,                              # s, nominal step
-    'torque_limit': [5.0e5, 5.0e5, 5.0e5],   # N m per body axis (x roll, y yaw, z pitch)
+    'torque_limit': list(TORQUE_LIMIT_NM),   # N m per body axis (x roll, y yaw, z pitch)
     'initial.altitude': 70000.0,             # m
     'initial.speed': 5941.0,                 # m/s (Mach 20 at 70 km)
     'initial.flight_path_angle_deg': -0.5,   # deg
