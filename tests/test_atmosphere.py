@@ -1,6 +1,6 @@
 """US76 atmosphere table of rlv_dynamics (docs/plant.md sec. 4).
 
-Validates the packaged log-density table against the design notes' reference values and
+Validates the packaged log-density table against US76 reference values (`REFERENCE`) and
 against the ``ambiance`` package (the table's source) at random altitudes, the documented
 behaviour outside the table, and that the runtime never needs ambiance.
 """
@@ -10,8 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from rlv_dynamics.core.atmosphere import (AtmosphereRangeError, default_table_path,
-                                          US76Atmosphere)
+from rlv_dynamics.core.atmosphere import AtmosphereRangeError, default_table_path, US76Atmosphere
 
 # Linear interpolation of ln(rho) and a on a 100 m grid: the largest error is at the layer
 # boundaries (temperature-gradient kinks between nodes), 4.0e-4 / 2.0e-4 measured.

@@ -18,6 +18,7 @@ from rlv_common.reactive import ReactiveNode
 from rlv_controller.core import loops as ctrl_loops
 from rlv_controller.core.gains import InnerControllerGains
 from rlv_controller.core.inner_law import InnerLoopController
+from rlv_controller.core.parameters import INNER_CONTROLLER_DEFAULTS
 
 INPUTS = (topics.ANGULAR_VELOCITY, topics.RATE_COMMAND, topics.RATE_COMMAND_RATE,
           topics.INNER_ESTIMATE)
@@ -30,7 +31,7 @@ class InnerControllerNode(ReactiveNode):
 
     def __init__(self, node_name=topics.INNER_CONTROLLER, **kwargs):
         super().__init__(node_name, **kwargs)
-        flat = declare_core_parameters(self)
+        flat = declare_core_parameters(self, INNER_CONTROLLER_DEFAULTS)
         self.controller = build_core(
             self, lambda block: InnerLoopController(InnerControllerGains.from_params(block)),
             flat, 'inner-loop controller')

@@ -16,6 +16,7 @@ from rlv_common.reactive import ReactiveNode
 from rlv_controller.core import loops as ctrl_loops
 from rlv_controller.core.gains import OuterControllerGains
 from rlv_controller.core.outer_law import OuterLoopController
+from rlv_controller.core.parameters import OUTER_CONTROLLER_DEFAULTS
 
 INPUTS = (topics.ATTITUDE, topics.EULER_ANGLES, topics.ATTITUDE_COMMAND,
           topics.ATTITUDE_COMMAND_RATE, topics.OUTER_ESTIMATE)
@@ -27,7 +28,7 @@ class OuterControllerNode(ReactiveNode):
 
     def __init__(self, node_name=topics.OUTER_CONTROLLER, **kwargs):
         super().__init__(node_name, **kwargs)
-        flat = declare_core_parameters(self)
+        flat = declare_core_parameters(self, OUTER_CONTROLLER_DEFAULTS)
         self.controller = build_core(
             self, lambda block: OuterLoopController(OuterControllerGains.from_params(block)),
             flat, 'outer-loop controller')

@@ -26,6 +26,7 @@ from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
 from rlv_observer.core import loops as obs_loops
 from rlv_observer.core.factory import inertia_from_params, make_observer, OBSERVER_KINDS
+from rlv_observer.core.parameters import INNER_OBSERVER_DEFAULTS, OUTER_OBSERVER_DEFAULTS
 
 LOOPS = ('outer', 'inner')
 
@@ -59,10 +60,6 @@ class InnerLoopInputs:
     estimate_topic = topics.INNER_ESTIMATE
 
     def __init__(self, node, flat):
-        if 'inertia' not in flat:
-            raise ParameterValueError(
-                f'{node.get_name()}: missing parameter inertia (J0 diagonal) for the '
-                'inner-loop observer')
         self.inertia = build_core(node, inertia_from_params, flat, 'inner observer')
 
     def update(self, observer, values, dt):
@@ -96,7 +93,8 @@ class ObserverNode(ReactiveNode):
         self.loop = self.declare_choice('loop', default_loop, LOOPS,
                                         'which loop this observer serves')
         self.kind = kind
-        flat = declare_core_parameters(self)
+        flat = declare_core_parameters(
+            self, INNER_OBSERVER_DEFAULTS if self.loop == 'inner' else OUTER_OBSERVER_DEFAULTS)
         flat = {key: value for key, value in flat.items()
                 if not key.startswith(tuple(f'{other}.' for other in OBSERVER_KINDS
                                             if other != kind))}

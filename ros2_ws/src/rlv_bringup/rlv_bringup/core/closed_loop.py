@@ -47,11 +47,6 @@ from rlv_bringup.core import timeseries as tsc
 
 DIVERGENCE_BOUND_DEG = 30.0
 PARTS = ('plant', 'guidance', 'observers', 'controllers', 'recording')
-# Row positions (STANDARD_COLUMNS) of alpha and alpha_d; the columns t .. torque (up to the
-# unsaturated demand, which may be non-finite) must stay finite.
-ATTITUDE_INDEX = tsc.STANDARD_COLUMNS.index(tsc.ATTITUDE_COLUMNS[0])
-COMMAND_INDEX = tsc.STANDARD_COLUMNS.index(tsc.COMMAND_COLUMNS[0])
-FINITE_COLUMNS_END = tsc.STANDARD_COLUMNS.index(tsc.TORQUE_DEMAND_COLUMNS[0])
 
 
 class DivergenceError(RuntimeError):
@@ -89,12 +84,12 @@ def check_row(row, bound=None):
     """
     bound = math.radians(DIVERGENCE_BOUND_DEG) if bound is None else bound
     # Per step: one ufunc on the slice, no np.all dispatch (the reference loop's hot path).
-    if not np.isfinite(row[:FINITE_COLUMNS_END]).all():
-        bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:FINITE_COLUMNS_END])
+    if not np.isfinite(row[:tsc.FINITE_REQUIRED_END]).all():
+        bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:tsc.FINITE_REQUIRED_END])
                if not math.isfinite(value)]
         raise DivergenceError(f'non-finite {", ".join(bad)} at t = {row[0]:.2f} s')
     for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
-        error = wrap_pi(row[ATTITUDE_INDEX + j] - row[COMMAND_INDEX + j])
+        error = wrap_pi(row[tsc.ATTITUDE_START + j] - row[tsc.COMMAND_START + j])
         if abs(error) > bound:
             raise DivergenceError(
                 f'{name} tracking error {math.degrees(error):.2f} deg exceeds '
