@@ -14,9 +14,7 @@ import math
 
 import numpy as np
 import pytest
-
-from rlv_bringup.core import closed_loop
-from rlv_bringup.core import scenarios
+from rlv_bringup.core import closed_loop, scenarios
 from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core import timeseries as tsc
 

@@ -1,13 +1,20 @@
 """Loop adapters (observer and controller loops.py) and the kinematics R they rely on."""
 import numpy as np
 import pytest
-
 from rlv_common.core.com_model import attitude_kinematics_matrix, inner_model_rate
 from rlv_controller.core.loops import inner_control_step, outer_control_step
 from rlv_controller.core.super_twisting import (
-    InnerControllerGains, InnerLoopController, OuterControllerGains, OuterLoopController)
+    InnerControllerGains,
+    InnerLoopController,
+    OuterControllerGains,
+    OuterLoopController,
+)
 from rlv_observer.core.loops import (
-    attitude_error, inner_observer_update, kinematics_matrix, outer_observer_update)
+    attitude_error,
+    inner_observer_update,
+    kinematics_matrix,
+    outer_observer_update,
+)
 from rlv_observer.core.seso import SESO, SESOGains
 from rlv_observer.core.steso import STESO, STESOGains
 

@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 import pytest
-from rlv_common.core.com_model import attitude_kinematics_matrix
 from rlv_common.core import frames
+from rlv_common.core.com_model import attitude_kinematics_matrix
 
 DEG = math.pi / 180.0
 ROUND_OFF = 1e-12

@@ -7,9 +7,14 @@ import sys
 
 import numpy as np
 import pytest
-
 from rlv_controller.core.gain_check import (
-    all_passed, check_param_file, controller_conditions, q_seso, seso_conditions, st_matrices)
+    all_passed,
+    check_param_file,
+    controller_conditions,
+    q_seso,
+    seso_conditions,
+    st_matrices,
+)
 from rlv_controller.core.super_twisting import OuterControllerGains
 from rlv_observer.core.seso import SESOGains
 

@@ -13,12 +13,17 @@ import shutil
 
 import numpy as np
 import pytest
+from rlv_common.core import frames
 from rlv_common.core.com_model import attitude_kinematics_matrix, gyroscopic_acceleration
 from rlv_common.core.params import ParamFileError
-from rlv_common.core import frames
 from rlv_dynamics.core import rigid_body
-from rlv_dynamics.core.plant import (PARAMETER_DEFAULTS, PlantConfig, PlantError, PlantOutputs,
-                                     RLVPlant)
+from rlv_dynamics.core.plant import (
+    PARAMETER_DEFAULTS,
+    PlantConfig,
+    PlantError,
+    PlantOutputs,
+    RLVPlant,
+)
 from rlv_dynamics.core.vehicle import default_vehicle_path, VehicleFileError
 
 DEG = math.pi / 180.0

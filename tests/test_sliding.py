@@ -1,8 +1,7 @@
 """sat, sn^gamma and the fast-terminal surfaces (21)/(39)."""
 import numpy as np
 import pytest
-
-from rlv_controller.core.sliding import FastTerminalSurface, sat, sn_gamma, SlidingInputError
+from rlv_controller.core.sliding import FastTerminalSurface, sat, SlidingInputError, sn_gamma
 
 EXACT = 1e-12
 

@@ -3,14 +3,19 @@ import array
 
 import numpy as np
 import pytest
-
 from rlv_common.core.com_model import inner_model_rate, phi_matrix
 from rlv_common.core.params import ParamFileError
 from rlv_controller.core.compared import compared_inner_controller, compared_outer_controller
 from rlv_controller.core.sliding import sn_gamma
 from rlv_controller.core.super_twisting import (
-    ControllerInputError, InnerControllerGains, InnerLoopController, OuterControllerGains,
-    OuterLoopController, SingularKinematicsError, UnknownLawError)
+    ControllerInputError,
+    InnerControllerGains,
+    InnerLoopController,
+    OuterControllerGains,
+    OuterLoopController,
+    SingularKinematicsError,
+    UnknownLawError,
+)
 
 J0 = (56241.0, 1.0e6, 985392.0)
 EXACT = 1e-12

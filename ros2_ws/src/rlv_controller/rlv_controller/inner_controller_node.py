@@ -10,11 +10,11 @@ node's parameter block (``law: proposed`` eq. 41 as corrected in docs/errata.md,
 import math
 
 from geometry_msgs.msg import Vector3Stamped
-
 from rlv_common import topics
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
+
 from rlv_controller.core import loops as ctrl_loops
 from rlv_controller.core.gains import InnerControllerGains
 from rlv_controller.core.inner_law import InnerLoopController

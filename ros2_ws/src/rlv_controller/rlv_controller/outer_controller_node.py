@@ -8,11 +8,11 @@ the gains come from the node's parameter block. On the critical path: it runs as
 plant state of step k arrives (the other inputs of step k were published one step ahead).
 """
 from geometry_msgs.msg import Vector3Stamped
-
 from rlv_common import topics
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
+
 from rlv_controller.core import loops as ctrl_loops
 from rlv_controller.core.gains import OuterControllerGains
 from rlv_controller.core.outer_law import OuterLoopController

@@ -8,12 +8,12 @@ guidance is off the critical path of the lockstep loop.
 """
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-
 from rlv_common import topics
 from rlv_common.conversions import LAUNCH_FRAME
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
+
 from rlv_guidance.core import guidance as guidance_core
 
 

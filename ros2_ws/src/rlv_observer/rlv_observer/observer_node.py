@@ -18,12 +18,11 @@ k + 1 as soon as the inputs of step k are complete (observers are off the critic
 import sys
 
 from geometry_msgs.msg import Vector3Stamped
-
 from rlv_common import topics
 from rlv_common.node_main import main as node_main
-from rlv_common.node_main import ParameterValueError
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
+
 from rlv_observer.core import loops as obs_loops
 from rlv_observer.core.factory import inertia_from_params, make_observer, OBSERVER_KINDS
 from rlv_observer.core.parameters import INNER_OBSERVER_DEFAULTS, OUTER_OBSERVER_DEFAULTS

@@ -13,7 +13,6 @@ saturated axis is held when its increment would drive the unsaturated torque fur
 saturation (conditional integration).
 """
 import numpy as np
-
 from rlv_common.core import param_values
 from rlv_common.core.com_model import gyroscopic_terms
 

@@ -10,7 +10,6 @@ The adapters validate their inputs once (shape 3, finite) and run the controller
 path (``step_floats``) with R of eq. (3) from ``rlv_common.core.com_model.kinematics_rows``.
 """
 import numpy as np
-
 from rlv_common.core.angles import wrap_angle, wrap_pi
 from rlv_common.core.com_model import kinematics_rows
 

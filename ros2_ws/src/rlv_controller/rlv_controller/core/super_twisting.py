@@ -62,11 +62,24 @@ This module is the public face of the laws; each concept has its own module:
 * :mod:`.outer_law` eq. (24) with :mod:`.rate_limiter` and :mod:`.linear3` (R^-1);
   :mod:`.inner_law` eq. (41).
 """
-from .gains import (INNER_IMPLICIT_HORIZON, InnerControllerGains, OUTER_IMPLICIT_HORIZON,
-                    OuterControllerGains)
+from .gains import (
+                    INNER_IMPLICIT_HORIZON,
+                    InnerControllerGains,
+                    OUTER_IMPLICIT_HORIZON,
+                    OuterControllerGains,
+)
 from .inner_law import InnerLoopController
-from .inputs import (check_discretization, check_dt, check_law, ControllerInputError,
-                     DISCRETIZATIONS, floats3, LAWS, SingularKinematicsError, UnknownLawError)
+from .inputs import (
+                    check_discretization,
+                    check_dt,
+                    check_law,
+                    ControllerInputError,
+                    DISCRETIZATIONS,
+                    floats3,
+                    LAWS,
+                    SingularKinematicsError,
+                    UnknownLawError,
+)
 from .outer_law import OuterLoopController
 from .reaching_law import explicit_reaching_step, implicit_reaching_step
 

@@ -16,9 +16,9 @@ scale height of the top 1 km (isothermal layer) and the speed of sound is held, 
 """
 import argparse
 import csv
+from importlib import resources
 import math
 import os
-from importlib import resources
 
 TABLE_FILE = 'us76_atmosphere.csv'
 TABLE_STEP = 100.0  # m

@@ -11,9 +11,13 @@ from rlv_common.core import param_values
 from rlv_common.core.params import ParamFileError
 from rlv_common.core.vehicle_defaults import TORQUE_LIMIT_NM
 
-from rlv_dynamics.core.disturbance import (DEFAULT_AMPLITUDE, DEFAULT_ANGULAR_FREQUENCY,
-                                            DEFAULT_BIAS, DEFAULT_PHASE,
-                                            SinusoidalDisturbance)
+from rlv_dynamics.core.disturbance import (
+    DEFAULT_AMPLITUDE,
+    DEFAULT_ANGULAR_FREQUENCY,
+    DEFAULT_BIAS,
+    DEFAULT_PHASE,
+    SinusoidalDisturbance,
+)
 
 DEG = math.pi / 180.0
 

@@ -5,9 +5,9 @@ with their own file of the same keys (docs/plant.md sec. 5). Every missing or in
 raises ``VehicleFileError`` naming the file and the key.
 """
 import dataclasses
+from importlib import resources
 import math
 import os
-from importlib import resources
 
 import yaml
 

@@ -27,14 +27,20 @@ import dataclasses
 import math
 
 import numpy as np
-from rlv_common.core.params import ParamFileError
 from rlv_common.core import frames
 from rlv_common.core.angles import unwrap_near
+from rlv_common.core.params import ParamFileError
 
 from rlv_guidance.core.command_filter import CommandFilter
-from rlv_guidance.core.profile import (alpha_schedule, bank_schedule, DEFAULT_ALPHA_DEG,
-                                       DEFAULT_ALPHA_MACH, DEFAULT_BANK_DEG, DEFAULT_BANK_TIME,
-                                       ScheduleError)
+from rlv_guidance.core.profile import (
+    alpha_schedule,
+    bank_schedule,
+    DEFAULT_ALPHA_DEG,
+    DEFAULT_ALPHA_MACH,
+    DEFAULT_BANK_DEG,
+    DEFAULT_BANK_TIME,
+    ScheduleError,
+)
 
 PARAMETER_DEFAULTS = {
     'dt': 0.01,                                         # s

@@ -26,7 +26,6 @@ the NumPy ``corrections`` are the readable reference and serve dim 1.
 import math
 
 import numpy as np
-
 from rlv_common.core.vectors import floats3 as _floats3
 
 

@@ -14,8 +14,11 @@ known inner-loop rate on plain floats (``rlv_common.core.com_model``), then call
 observer's ``update`` (which takes the float path for dim 3).
 """
 from rlv_common.core.angles import wrap_angle, wrap_pi
-from rlv_common.core.com_model import (attitude_kinematics_matrix, inner_known_rate,
-                                       kinematics_times)
+from rlv_common.core.com_model import (
+    attitude_kinematics_matrix,
+    inner_known_rate,
+    kinematics_times,
+)
 
 from .eso import as_vector, floats3
 

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-
 from rlv_common.core.params import require_number
 
 from .eso import ExtendedStateObserver
