@@ -17,23 +17,14 @@ INNER_CONTROLLER = 'inner_controller'
 MONITOR = 'rlv_monitor'
 RECORDER = 'rlv_recorder'
 
-NodeSpec = namedtuple('NodeSpec', 'name module class_name observer_loop')
-# The node graph, plant first: node name, module (``python -m``), node class, and for the
-# observer nodes the loop they serve (their executable takes the observer kind, seso|steso,
-# as its first argument and the loop as the ROS parameter ``loop``).
-GRAPH_NODES = (
-    NodeSpec(PLANT, 'rlv_dynamics.plant_node', 'PlantNode', None),
-    NodeSpec(GUIDANCE, 'rlv_guidance.guidance_node', 'GuidanceNode', None),
-    NodeSpec(OUTER_OBSERVER, 'rlv_observer.observer_node', 'ObserverNode', 'outer'),
-    NodeSpec(INNER_OBSERVER, 'rlv_observer.observer_node', 'ObserverNode', 'inner'),
-    NodeSpec(OUTER_CONTROLLER, 'rlv_controller.outer_controller_node', 'OuterControllerNode',
-             None),
-    NodeSpec(INNER_CONTROLLER, 'rlv_controller.inner_controller_node', 'InnerControllerNode',
-             None),
-    NodeSpec(MONITOR, 'rlv_bringup.monitor_node', 'MonitorNode', None),
-)
+# The node graph, plant first (it starts the flight once the others exist); the observer
+# nodes run one executable per observer class and serve the loop of OBSERVER_LOOPS. Where each
+# node's code lives is the launcher's business (rlv_bringup.core.graph_nodes).
+GRAPH_NODES = (PLANT, GUIDANCE, OUTER_OBSERVER, INNER_OBSERVER, OUTER_CONTROLLER,
+               INNER_CONTROLLER, MONITOR)
+OBSERVER_LOOPS = {OUTER_OBSERVER: 'outer', INNER_OBSERVER: 'inner'}
 # The flight software and the plant: every node of the graph but the monitor.
-CONTROL_NODES = tuple(node.name for node in GRAPH_NODES if node.name != MONITOR)
+CONTROL_NODES = tuple(name for name in GRAPH_NODES if name != MONITOR)
 
 # /clock every 10 steps = 10 Hz of simulated time (gazebo_ros_clock's default publish rate is
 # 10 Hz, of wall time there); docs/node-graph.md "Simulated time and /clock".
