@@ -14,8 +14,8 @@ value depends on discovery timing. Every subscription QoS (volatile or transient
 matches these publishers.
 
 ``/clock``: reliable, keep-last `DATA_DEPTH`, volatile, so that a recording holds every
-/clock published (best effort loses samples under load). A reliable writer also serves best-effort readers:
-rclpy's TimeSource subscribes best effort, depth 1, as rclcpp's ``ClockQoS``.
+/clock published (best effort loses samples under load). A reliable writer also serves
+best-effort readers: rclpy's TimeSource subscribes best effort, depth 1, as rclcpp's ``ClockQoS``.
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
