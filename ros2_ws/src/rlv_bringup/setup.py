@@ -21,7 +21,8 @@ setup(
     zip_safe=True,
     maintainer='rlv-gnc developers',
     maintainer_email='rlv-gnc@example.org',
-    description='Scenarios, the in-process reference closed loop, the node-graph launcher, summaries, plots and benchmarks.',
+    description=('Scenarios, the in-process reference closed loop, the node-graph launcher, '
+                 'summaries, plots and benchmarks.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

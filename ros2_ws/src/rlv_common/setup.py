@@ -21,7 +21,8 @@ setup(
     zip_safe=True,
     maintainer='rlv-gnc developers',
     maintainer_email='rlv-gnc@example.org',
-    description='Shared pieces of the rlv-gnc stack: the control-oriented model (eq. 3), parameter files, topic names, QoS and message conversions.',
+    description=('Shared pieces of the rlv-gnc stack: the control-oriented model (eq. 3), '
+                 'parameter files, topic names, QoS and message conversions.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -21,7 +21,8 @@ setup(
     zip_safe=True,
     maintainer='rlv-gnc developers',
     maintainer_email='rlv-gnc@example.org',
-    description='Finite-time multivariable super-twisting controllers (eqs. 21-24, 39-41), the compared law, the gain checker, and their nodes.',
+    description=('Finite-time multivariable super-twisting controllers (eqs. 21-24, 39-41), the '
+                 'compared law, the gain checker, and their nodes.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -21,7 +21,8 @@ setup(
     zip_safe=True,
     maintainer='rlv-gnc developers',
     maintainer_email='rlv-gnc@example.org',
-    description='Truth model of the RLV in re-entry: 6-DOF rigid body, US76 atmosphere, HORUS-2B aerodynamics, and the plant simulator node.',
+    description=('Truth model of the RLV in re-entry: 6-DOF rigid body, US76 atmosphere, HORUS-2B '
+                 'aerodynamics, and the plant simulator node.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

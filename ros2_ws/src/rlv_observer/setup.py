@@ -21,7 +21,8 @@ setup(
     zip_safe=True,
     maintainer='rlv-gnc developers',
     maintainer_email='rlv-gnc@example.org',
-    description='SESO and STESO extended state observers (Mu et al. 2019, eqs. 5, 15, 42) and their nodes.',
+    description=('SESO and STESO extended state observers (Mu et al. 2019, eqs. 5, 15, 42) and '
+                 'their nodes.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,1 +1,3 @@
-"""Scenarios, the in-process reference closed loop, the node-graph launcher, summaries, plots and benchmarks."""
+"""Scenarios, the in-process reference closed loop, the node-graph launcher, summaries, plots and
+benchmarks.
+"""

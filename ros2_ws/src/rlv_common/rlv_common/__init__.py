@@ -1,1 +1,3 @@
-"""Shared pieces of the rlv-gnc stack: the control-oriented model (eq. 3), parameter files, topic names, QoS and message conversions."""
+"""Shared pieces of the rlv-gnc stack: the control-oriented model (eq. 3), parameter files, topic
+names, QoS and message conversions.
+"""
