@@ -1,6 +1,6 @@
 """Faults on the node graph end the run with a message naming the topic, never a hang.
 
-Validates issue #4 item 5 with real node processes over DDS on loopback:
+Validates with real node processes over DDS on loopback:
 - a node killed mid-run (SIGKILL, as a crash) ends the launcher's run within a bounded time,
   exit code 1, naming the topics that node fed; nothing is left behind;
 - a plant whose inputs never come (node never started) ends at its start-up timeout naming

@@ -23,7 +23,7 @@ Usage::
     scripts/benchmark_graph.sh [--duration S] [--ring-steps N] [--repeat N]
         [--variant NAME=ARGS ...] [--json FILE] [--skip-composed]
 
-The ratio graph / ring is reported, not enforced (issue #4 target: >= 70 %).
+The ratio graph / ring is reported, not enforced (target: >= 70 %).
 """
 import argparse
 import json

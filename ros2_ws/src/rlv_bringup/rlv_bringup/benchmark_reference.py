@@ -9,7 +9,7 @@ twice:
    lumped terms + RK4 step, guidance = command + update, observers = estimates + updates,
    controllers = outer + inner step, recording = building the row): the cost split.
 
-The target of issue #3 is RTF >= 200 (500 s in 2.5 s); the split says which part limits it.
+The target is RTF >= 200 (`TARGET_RTF`: 500 s in 2.5 s); the split says which part limits it.
 """
 import argparse
 import json
