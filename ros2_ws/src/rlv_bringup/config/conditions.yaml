@@ -24,7 +24,7 @@ rlv_plant:
     initial:
       attitude_deg: [51.2452, -2.0498, 180.0]    # alpha, beta, Euler roll (paper, Sec. V)
       angular_velocity_deg_s: [0.0, 0.0, 0.0]    # paper, Sec. V
-      altitude: 70000.0           # m (design notes sec. 1: Mach 20 at 70 km)
+      altitude: 70000.0           # m (Mach 20 at 70 km; Mach 3 near 500 s, docs/plant.md)
       speed: 5941.0               # m/s
       flight_path_angle_deg: -0.5
     disturbance:
@@ -36,7 +36,7 @@ rlv_plant:
 
 rlv_guidance:
   ros__parameters:                # rlv_guidance defaults, written out (docs/guidance.md)
-    alpha_schedule:               # alpha_d(Mach), piecewise linear (design notes sec. 1)
+    alpha_schedule:               # alpha_d(Mach), piecewise linear (docs/guidance.md)
       mach: [3.0, 6.0, 10.0, 20.0]
       alpha_deg: [20.0, 30.0, 45.0, 51.2452]
     beta_deg: 0.0                 # beta_d
