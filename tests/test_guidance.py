@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 from rlv_analysis.core import trajectory_check
-from rlv_common.core.params import ParamFileError
 from rlv_common.core import frames
+from rlv_common.core.params import ParamFileError
 from rlv_dynamics.core.plant import PlantConfig, RLVPlant
 from rlv_guidance.core.command_filter import CommandFilter
 from rlv_guidance.core.guidance import Guidance, GuidanceConfig, GuidanceError
