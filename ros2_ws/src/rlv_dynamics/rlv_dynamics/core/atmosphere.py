@@ -45,9 +45,12 @@ class US76Atmosphere:
         starting at 0 m (default: the packaged table).
     extrapolation_ceiling : float
         Highest altitude [m] served by extrapolation above the table (<= top disables it).
+    density_scale : float
+        Factor on the density (a dispersed atmosphere); 1 leaves the table untouched.
     """
 
-    def __init__(self, table_path=None, extrapolation_ceiling=DEFAULT_CEILING):
+    def __init__(self, table_path=None, extrapolation_ceiling=DEFAULT_CEILING,
+                 density_scale=1.0):
         path = table_path or default_table_path()
         if not os.path.isfile(path):
             raise FileNotFoundError(f'atmosphere table not found: {path}')
@@ -63,6 +66,8 @@ class US76Atmosphere:
         for k, h in enumerate(altitudes):
             if abs(h - k * self._step) > 1e-6:
                 raise ValueError(f'atmosphere table {path} is not uniform at row {k} ({h} m)')
+        if density_scale != 1.0:
+            ln_rho = [value + math.log(density_scale) for value in ln_rho]
         self._ln_rho = ln_rho
         self._sound = sound
         self._last = len(altitudes) - 1

@@ -64,6 +64,7 @@ PARAMETER_DEFAULTS = {
     'aero.pitch_trim_mode': '',              # '' = vehicle file; schedule|untrimmed|none
     'aero.untrimmed_fraction': -1.0,         # < 0 = vehicle file
     'atmosphere.extrapolation_ceiling': 100000.0,  # m
+    'atmosphere.density_scale': 1.0,         # rho = rho_US76 * scale (1 = the table itself)
     'uncertainty.inertia_scale': [1.0, 1.0, 1.0],  # J = J0 * scale (the COM keeps J0)
     'uncertainty.mass_scale': 1.0,
     'uncertainty.cl_scale': 1.0,
@@ -135,6 +136,7 @@ class PlantConfig:
     pitch_trim_mode: str = ''
     untrimmed_fraction: float = -1.0
     extrapolation_ceiling: float = 100000.0
+    density_scale: float = 1.0
     inertia_scale: tuple = (1.0, 1.0, 1.0)
     mass_scale: float = 1.0
     aero_scales: tuple = (('cl', 1.0), ('cd', 1.0), ('cy', 1.0), ('roll', 1.0),
@@ -193,6 +195,8 @@ class PlantConfig:
                                          'aero.untrimmed_fraction'),
             extrapolation_ceiling=_as_float(p['atmosphere.extrapolation_ceiling'],
                                             'atmosphere.extrapolation_ceiling'),
+            density_scale=_as_float(p['atmosphere.density_scale'], 'atmosphere.density_scale',
+                                    positive=True),
             inertia_scale=_as_triple(p['uncertainty.inertia_scale'],
                                      'uncertainty.inertia_scale', positive=True),
             mass_scale=_as_float(p['uncertainty.mass_scale'], 'uncertainty.mass_scale',
@@ -272,7 +276,8 @@ class RLVPlant:
                 raise VehicleFileError(f'vehicle file {self.vehicle.path}: pitch trim mode '
                                        'schedule needs pitch_trim.mach and alpha_deg')
         self.aero = AeroModel(self.vehicle, dict(c.aero_scales))
-        self.atmosphere = US76Atmosphere(extrapolation_ceiling=c.extrapolation_ceiling)
+        self.atmosphere = US76Atmosphere(extrapolation_ceiling=c.extrapolation_ceiling,
+                                         density_scale=c.density_scale)
         self.inertia_nominal = tuple(self.vehicle.inertia)           # J0 (the COM's)
         self.inertia = tuple(j * s for j, s in zip(self.inertia_nominal, c.inertia_scale))
         self.mass = self.vehicle.mass * c.mass_scale
