@@ -61,7 +61,7 @@ if [ ${#stale[@]} -gt 0 ]; then
     --force-reinstall "${stale[@]}" 2>&1 | filter_pip_noise
   rm -rf ros2_ws/src/*/build ros2_ws/src/*/*.egg-info
 fi
-AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder" \
+AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder, rlv_campaign" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }
 # Stamp the hashes taken BEFORE the install: a file edited meanwhile makes the next run reinstall.
 for p in "${stale[@]}"; do echo "${new_hash[$(basename "$p")]}" > "$stamp_dir/pkg-$(basename "$p")"; done

@@ -1,0 +1,25 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>rlv_campaign</name>
+  <version>0.1.0</version>
+  <description>Monte Carlo campaigns of the reference closed loop on Dask: dispersions, case files, results, statistics and reports.</description>
+  <maintainer email="rlv-gnc@example.org">rlv-gnc developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pyarrow</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
+  <exec_depend>rlv_common</exec_depend>
+  <exec_depend>rlv_dynamics</exec_depend>
+  <exec_depend>rlv_bringup</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

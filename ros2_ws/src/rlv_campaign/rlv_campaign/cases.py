@@ -1,0 +1,143 @@
+"""Case files: the base parameter file with one run's dispersed values applied.
+
+Executive summary
+-----------------
+`apply_dispersions` returns a full ROS 2 parameter document (node blocks with
+``ros__parameters``), so a case is flown exactly like any configuration::
+
+    scripts/run_reference.sh --params DIR/cases/case_00042.yaml --scenario steso
+    scripts/run_sim.sh --params DIR/cases/case_00042.yaml --scenario steso
+
+The flight in the campaign is flown from the same document (`rlv_campaign.flight.fly`), and
+YAML writes floats in ``repr`` precision, so re-flying a case file reproduces its row.
+
+Apply modes: ``value`` sets the parameter to the draw, ``add`` adds the draw to the base
+value, ``scale`` multiplies it. A key without an index on a list parameter applies to every
+element. ``actuator.torque_limit_scale`` multiplies ``rlv_plant.torque_limit`` and
+``inner_controller.torque_limit`` (they must stay equal) and rescales
+``outer_controller.acceleration_limit`` by the same factor, as
+`rlv_bringup.core.scenarios.with_torque_limit` does for the limit sweep.
+"""
+import copy
+import math
+import os
+
+import yaml
+
+from rlv_campaign import spec as spec_mod
+
+CASES_DIR = 'cases'
+
+
+def case_name(run):
+    """File name of the case of run ``run``."""
+    return f'case_{int(run):05d}.yaml'
+
+
+def _params_block(document, node):
+    block = document.setdefault(node, {})
+    if block.get('ros__parameters') is None:
+        block['ros__parameters'] = {}
+    return block['ros__parameters']
+
+
+def _get(params, dotted, default):
+    node = params
+    for part in dotted.split('.'):
+        if not isinstance(node, dict) or part not in node:
+            return copy.deepcopy(default)
+        node = node[part]
+    return node
+
+
+def _set(params, dotted, value):
+    parts = dotted.split('.')
+    node = params
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+    node[parts[-1]] = value
+
+
+def _combine(base, draw, apply):
+    if apply == 'add':
+        return float(base) + draw
+    if apply == 'scale':
+        return float(base) * draw
+    return draw
+
+
+def _plant_default(node, param):
+    if node != 'rlv_plant':
+        return None
+    from rlv_dynamics.core import plant
+    return plant.PARAMETER_DEFAULTS.get(param)
+
+
+def _apply_one(document, dispersion, draw):
+    params = _params_block(document, dispersion.node)
+    value = _get(params, dispersion.param, _plant_default(dispersion.node, dispersion.param))
+    if isinstance(value, list):
+        value = [float(v) for v in value]
+        targets = range(len(value)) if dispersion.index < 0 else (dispersion.index,)
+        for i in targets:
+            value[i] = _combine(value[i], draw, dispersion.apply)
+    else:
+        value = _combine(value, draw, dispersion.apply)
+    _set(params, dispersion.param, value)
+
+
+def _triple(value):
+    return [float(v) for v in value] if isinstance(value, list) else [float(value)] * 3
+
+
+def _apply_torque_limit_scale(document, scale):
+    inner = _params_block(document, 'inner_controller')
+    old = _triple(inner['torque_limit'])
+    new = [m * scale for m in old]
+    inner['torque_limit'] = new
+    _params_block(document, 'rlv_plant')['torque_limit'] = list(new)
+    outer = _params_block(document, 'outer_controller')
+    accel = outer.get('acceleration_limit')
+    if accel is not None:
+        outer['acceleration_limit'] = [a * scale if math.isfinite(a) else a
+                                       for a in _triple(accel)]
+
+
+def apply_dispersions(base_document, dispersions, values):
+    """A new parameter document: ``base_document`` with ``values[key]`` applied per key."""
+    document = copy.deepcopy(base_document)
+    for dispersion in dispersions:
+        draw = float(values[dispersion.key])
+        if dispersion.key == spec_mod.TORQUE_LIMIT_SCALE_KEY:
+            _apply_torque_limit_scale(document, draw)
+        else:
+            _apply_one(document, dispersion, draw)
+    return document
+
+
+def header(campaign_spec, run, seed, values):
+    """Comment lines that say where a case file comes from."""
+    lines = [f'# Case {run} of campaign {campaign_spec.path} (seed {campaign_spec.seed}, '
+             f'run seed {seed}); base {campaign_spec.base_path}.',
+             '# Dispersed values:']
+    lines += [f'#   {key} = {value!r}' for key, value in values.items()]
+    lines.append('# Fly it: scripts/run_reference.sh --params THIS_FILE --scenario NAME')
+    return '\n'.join(lines) + '\n'
+
+
+def dump(document):
+    """YAML text of a parameter document (floats in repr precision, order kept)."""
+    return yaml.safe_dump(document, sort_keys=False, default_flow_style=None, width=99)
+
+
+def write_case(out_dir, campaign_spec, run, seed, values, document):
+    """Write ``out_dir/cases/case_NNNNN.yaml`` (atomically); returns its path."""
+    directory = os.path.join(out_dir, CASES_DIR)
+    os.makedirs(directory, exist_ok=True)
+    path = os.path.join(directory, case_name(run))
+    temporary = path + '.tmp'
+    with open(temporary, 'w', encoding='utf-8') as stream:
+        stream.write(header(campaign_spec, run, seed, values))
+        stream.write(dump(document))
+    os.replace(temporary, path)
+    return path

@@ -1,0 +1,130 @@
+"""One flight of the reference closed loop from a parameter document: the campaign's task.
+
+Executive summary
+-----------------
+`fly(params_document, scenario, duration)` is the only place a campaign touches the
+simulation. It resolves the document exactly as ``scripts/run_reference.sh --params`` resolves
+a file (`rlv_bringup.core.scenarios.resolve`, same checks), runs
+`rlv_bringup.core.closed_loop.ClosedLoop` and summarises the run with
+`rlv_bringup.core.summary.summarize`, so a row of a campaign and a re-flight of its case file
+are the same computation. Whatever makes the loop faster makes campaigns faster.
+
+`envelope` decimates the attitude tracking error to bins of ``step`` seconds keeping the
+largest magnitude in each bin (a peak-preserving decimation: an envelope built from it never
+hides a spike between samples).
+"""
+import dataclasses
+import math
+import os
+import tempfile
+import time
+
+import numpy as np
+
+from rlv_campaign import cases
+
+STATUS_OK = 'ok'
+STATUS_DIVERGED = 'diverged'
+STATUS_FAILED = 'failed'
+ENVELOPE_AXES = ('alpha', 'beta', 'gamma')
+
+
+@dataclasses.dataclass
+class Flight:
+    """What one flight returns: its summary dict, status, and optionally its time series."""
+
+    status: str
+    message: str
+    summary: dict
+    timeseries: object = None
+
+
+def _status(loop_status):
+    if loop_status == 'ok':
+        return STATUS_OK
+    if loop_status == 'diverged':
+        return STATUS_DIVERGED
+    return STATUS_FAILED
+
+
+def resolve_document(params_document, scenario, duration):
+    """The `RunSpec` of a parameter document, through the CLI's own resolution."""
+    from rlv_bringup.core import scenarios
+    with tempfile.TemporaryDirectory(prefix='rlv-case-') as directory:
+        path = os.path.join(directory, 'case.yaml')
+        with open(path, 'w', encoding='utf-8') as stream:
+            stream.write(cases.dump(params_document))
+        return scenarios.resolve(scenario, params_path=path, duration_s=duration)
+
+
+def fly(params_document, scenario, duration, keep_series=False, label=None):
+    """Fly one scenario of a parameter document for ``duration`` seconds.
+
+    Parameters
+    ----------
+    params_document : dict
+        A ROS 2 parameter document (node blocks with ``ros__parameters``).
+    scenario : str
+        ``proposed``, ``steso`` or ``compared``.
+    duration : float
+        Simulated time [s].
+    keep_series : bool
+        Return the `TimeSeries` too (the summary is computed from it either way).
+    label : str, optional
+        Written as ``scenario.params_file`` of the summary (e.g. the case file).
+
+    Returns
+    -------
+    Flight
+        Status ``ok``, ``diverged`` (the loop left its domain; the message names the cause)
+        or ``failed`` (a component raised).
+
+    Raises
+    ------
+    ValueError, OSError
+        The document does not resolve into a run (bad parameters): nothing was flown.
+    """
+    from rlv_bringup.core import closed_loop
+    from rlv_bringup.core import summary as summary_mod
+    spec = resolve_document(params_document, scenario, duration)
+    start = time.perf_counter()
+    result = closed_loop.ClosedLoop(spec).run()
+    wall = time.perf_counter() - start
+    scenario_dict = spec.as_dict()
+    if label is not None:
+        scenario_dict['params_file'] = label
+    summary = summary_mod.summarize(result.timeseries, scenario_dict, wall,
+                                    status=result.status, message=result.message or None)
+    return Flight(_status(result.status), result.message, summary,
+                  result.timeseries if keep_series else None)
+
+
+def envelope(series, dt, step):
+    """Peak |attitude error| [deg] per bin of ``step`` seconds, shape (bins, 3).
+
+    Bins cover [0, duration); a flight that stopped early has NaN in the bins after it.
+    """
+    from rlv_bringup.core import summary as summary_mod
+    from rlv_bringup.core import timeseries as tsc
+    error = np.abs(summary_mod.wrap_angle(series.columns_array(tsc.ATTITUDE_COLUMNS)
+                                          - series.columns_array(tsc.COMMAND_COLUMNS)))
+    per_bin = max(int(round(step / dt)), 1)
+    return np.degrees(_bin_max(error, per_bin))
+
+
+def bin_count(duration, dt, step):
+    """Number of envelope bins of a flight of ``duration`` seconds."""
+    steps = int(round(duration / dt))
+    per_bin = max(int(round(step / dt)), 1)
+    return math.ceil(steps / per_bin)
+
+
+def _bin_max(values, per_bin):
+    rows = values.shape[0]
+    bins = math.ceil(rows / per_bin) if rows else 0
+    padded = np.full((bins * per_bin, values.shape[1]), np.nan)
+    padded[:rows] = values
+    blocks = padded.reshape(bins, per_bin, values.shape[1])
+    with np.errstate(all='ignore'):
+        finite = np.where(np.isfinite(blocks), blocks, -np.inf).max(axis=1)
+    return np.where(np.isneginf(finite), np.nan, finite)

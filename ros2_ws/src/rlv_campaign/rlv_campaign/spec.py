@@ -1,0 +1,370 @@
+"""The campaign file: parsing and validation, before any flight.
+
+Executive summary
+-----------------
+A campaign file (YAML) names a base ROS 2 parameter file, the scenarios to fly and the
+dispersed parameters::
+
+    base: paper                     # a gain set (paper | theory) or a parameter file path
+    scenarios: [proposed, steso, compared]
+    runs: 100                       # per scenario
+    seed: 2019                      # campaign seed (numpy SeedSequence entropy)
+    duration: 500.0                 # s, simulated per flight
+    retain_worst: 5                 # full time series of the K worst runs per scenario
+    worst_metric: max_abs_attitude_error_deg.gamma
+    envelope_step: 1.0              # s, bins of the percentile envelope
+    dispersions:
+      - key: rlv_plant.uncertainty.inertia_scale[0]
+        distribution: normal        # truncated at 3 sigma (and at bounds, if given)
+        mean: 1.0
+        sigma: 0.05
+      - key: rlv_plant.initial.attitude_deg[0]
+        distribution: uniform
+        bounds: [-1.0, 1.0]
+        apply: add                  # value (default) | add (to the base value) | scale
+
+A key is ``<node>.<parameter>[<index>]`` of the base file (``rlv_plant`` also accepts every
+plant parameter with a default, e.g. ``uncertainty.*``); without an index a list parameter
+receives the same draw on every element. ``actuator.torque_limit_scale`` scales the
+actuator limit of the plant and the inner controller together and rescales the outer
+acceleration limit with it (one actuator, one limit; `rlv_bringup.core.scenarios`).
+
+Every problem (unknown key, with the closest valid one; bad distribution; missing or bad
+field) raises `SpecError` naming it; the CLI turns it into exit status 2.
+"""
+import dataclasses
+import difflib
+import math
+import os
+import re
+
+import yaml
+
+DISTRIBUTIONS = ('normal', 'uniform', 'list')
+APPLY_MODES = ('value', 'add', 'scale')
+TRUNCATION_SIGMA = 3.0
+TORQUE_LIMIT_SCALE_KEY = 'actuator.torque_limit_scale'
+DERIVED_KEYS = (TORQUE_LIMIT_SCALE_KEY,)
+DEFAULT_SCENARIOS = ('proposed', 'steso', 'compared')
+DEFAULTS = {
+    'base': 'paper',
+    'scenarios': list(DEFAULT_SCENARIOS),
+    'runs': 100,
+    'seed': 0,
+    'duration': 500.0,
+    'retain_worst': 5,
+    'worst_metric': 'max_abs_attitude_error_deg.gamma',
+    'envelope_step': 1.0,
+    'dispersions': [],
+}
+DISPERSION_FIELDS = ('key', 'distribution', 'mean', 'sigma', 'bounds', 'values', 'apply',
+                     'description')
+_KEY_PATTERN = re.compile(r'^(?P<node>[A-Za-z_][\w]*)\.(?P<param>[A-Za-z_][\w.]*?)'
+                          r'(?:\[(?P<index>\d+)\])?$')
+
+
+class SpecError(ValueError):
+    """A campaign file that cannot be flown; the message names the offending entry."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Dispersion:
+    """One dispersed parameter: where it goes, how it is drawn, how it is applied."""
+
+    key: str
+    node: str
+    param: str
+    index: int
+    distribution: str
+    mean: float = math.nan
+    sigma: float = math.nan
+    low: float = -math.inf
+    high: float = math.inf
+    values: tuple = ()
+    apply: str = 'value'
+    description: str = ''
+
+    @property
+    def column(self):
+        """Column name of the drawn value in the results table."""
+        return f'dispersion.{self.key}'
+
+    def as_dict(self):
+        """JSON-ready description (campaign.json)."""
+        out = {'key': self.key, 'distribution': self.distribution, 'apply': self.apply}
+        if self.distribution == 'normal':
+            out.update(mean=self.mean, sigma=self.sigma)
+        if self.distribution == 'list':
+            out['values'] = list(self.values)
+        out['bounds'] = [_finite_or_none(self.low), _finite_or_none(self.high)]
+        if self.description:
+            out['description'] = self.description
+        return out
+
+
+def _finite_or_none(value):
+    return value if math.isfinite(value) else None
+
+
+@dataclasses.dataclass(frozen=True)
+class CampaignSpec:
+    """A validated campaign (see the module docstring for the file format)."""
+
+    path: str
+    base_path: str
+    base_document: dict
+    scenarios: tuple
+    runs: int
+    seed: int
+    duration: float
+    retain_worst: int
+    worst_metric: str
+    envelope_step: float
+    dispersions: tuple
+
+    def with_overrides(self, runs=None, seed=None, duration=None):
+        """A copy with the CLI's ``--runs``, ``--seed``, ``--duration`` applied (validated)."""
+        changes = {}
+        if runs is not None:
+            changes['runs'] = _positive_int(runs, 'runs')
+        if seed is not None:
+            changes['seed'] = _seed(seed)
+        if duration is not None:
+            changes['duration'] = _positive_float(duration, 'duration')
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self):
+        """JSON-ready form (campaign.json): `to_document` plus the file it came from."""
+        return {'path': self.path, **self.to_document()}
+
+    def to_document(self):
+        """A campaign-file document that `parse` turns back into this spec (for --resume)."""
+        return {
+            'base': self.base_path, 'scenarios': list(self.scenarios),
+            'runs': self.runs, 'seed': self.seed, 'duration': self.duration,
+            'retain_worst': self.retain_worst, 'worst_metric': self.worst_metric,
+            'envelope_step': self.envelope_step,
+            'dispersions': [d.as_dict() for d in self.dispersions],
+        }
+
+
+def _positive_int(value, name):
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise SpecError(f'{name} must be an integer >= 1, got {value!r}')
+    return value
+
+
+def _seed(value):
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise SpecError(f'seed must be an integer >= 0, got {value!r}')
+    return value
+
+
+def _number(value, name):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SpecError(f'{name} must be a number, got {value!r}')
+    value = float(value)
+    if not math.isfinite(value):
+        raise SpecError(f'{name} must be finite, got {value!r}')
+    return value
+
+
+def _positive_float(value, name):
+    value = _number(value, name)
+    if value <= 0.0:
+        raise SpecError(f'{name} must be > 0, got {value!r}')
+    return value
+
+
+def _closest(word, candidates):
+    match = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.5)
+    return f'; did you mean {match[0]!r}?' if match else ''
+
+
+def _check_fields(mapping, allowed, where):
+    for field in mapping:
+        if field not in allowed:
+            raise SpecError(f'{where}: unknown field {field!r}{_closest(str(field), allowed)}')
+
+
+def _resolve_base(base, campaign_dir):
+    from rlv_bringup.core import scenarios
+    if not isinstance(base, str) or not base:
+        raise SpecError(f'base must be a gain set name or a parameter file, got {base!r}')
+    if base in scenarios.GAIN_SETS:
+        return scenarios.gain_file(base)
+    path = base if os.path.isabs(base) else os.path.join(campaign_dir, base)
+    if not os.path.isfile(path):
+        raise SpecError(f'base parameter file not found: {path}')
+    return os.path.abspath(path)
+
+
+def read_document(path):
+    """The YAML document of a ROS 2 parameter file as written (nested, node blocks)."""
+    from rlv_common.core import params as params_mod
+    params_mod.read_param_blocks(path)          # validates the structure, names the cause
+    with open(path, encoding='utf-8') as stream:
+        return yaml.safe_load(stream) or {}
+
+
+def valid_keys(document):
+    """``{key: base value}`` of every parameter a dispersion may target."""
+    from rlv_common.core import params as params_mod
+    from rlv_dynamics.core import plant
+    keys = {}
+    for node, block in document.items():
+        flat = {}
+        params_mod._flatten('', (block or {}).get('ros__parameters') or {}, flat)
+        if node == 'rlv_plant':
+            flat = {**plant.PARAMETER_DEFAULTS, **flat}
+        for param, value in flat.items():
+            keys[f'{node}.{param}'] = value
+    return keys
+
+
+def _is_number(value):
+    return not isinstance(value, bool) and isinstance(value, (int, float))
+
+
+def _parse_key(key, keys):
+    if key in DERIVED_KEYS:
+        return 'actuator', key.split('.', 1)[1], -1
+    match = _KEY_PATTERN.match(key) if isinstance(key, str) else None
+    base_key = match and f"{match['node']}.{match['param']}"
+    if not match or base_key not in keys:
+        word = base_key or str(key)
+        raise SpecError(f'unknown dispersion key {key!r}'
+                        f'{_closest(word, list(keys) + list(DERIVED_KEYS))}')
+    value = keys[base_key]
+    index = -1 if match['index'] is None else int(match['index'])
+    if isinstance(value, list):
+        if index >= len(value):
+            raise SpecError(f'dispersion key {key!r}: index {index} out of range '
+                            f'({base_key} has {len(value)} values)')
+        if not all(_is_number(v) for v in value):
+            raise SpecError(f'dispersion key {key!r}: {base_key} is not numeric')
+    elif index >= 0:
+        raise SpecError(f'dispersion key {key!r}: {base_key} is a scalar, not a list')
+    elif not _is_number(value):
+        raise SpecError(f'dispersion key {key!r}: {base_key} = {value!r} is not numeric')
+    return match['node'], match['param'], index
+
+
+def _bounds(entry, where):
+    bounds = entry.get('bounds')
+    if bounds is None:
+        return -math.inf, math.inf
+    if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
+        raise SpecError(f'{where}: bounds must be [low, high], got {bounds!r}')
+    low = -math.inf if bounds[0] is None else _number(bounds[0], f'{where}: bounds[0]')
+    high = math.inf if bounds[1] is None else _number(bounds[1], f'{where}: bounds[1]')
+    if not low < high:
+        raise SpecError(f'{where}: bounds {bounds!r} must satisfy low < high')
+    return low, high
+
+
+def parse_dispersion(entry, keys, position):
+    """One validated `Dispersion` from its mapping in the campaign file."""
+    where = f'dispersions[{position}]'
+    if not isinstance(entry, dict):
+        raise SpecError(f'{where} must be a mapping, got {entry!r}')
+    _check_fields(entry, DISPERSION_FIELDS, where)
+    if 'key' not in entry:
+        raise SpecError(f'{where}: missing field "key"')
+    key = entry['key']
+    where = f'dispersion {key!r}'
+    node, param, index = _parse_key(key, keys)
+    kind = entry.get('distribution')
+    if kind not in DISTRIBUTIONS:
+        raise SpecError(f'{where}: bad distribution {kind!r}; choose one of '
+                        f'{list(DISTRIBUTIONS)}{_closest(str(kind), DISTRIBUTIONS)}')
+    apply = entry.get('apply', 'value')
+    if apply not in APPLY_MODES:
+        raise SpecError(f'{where}: bad apply mode {apply!r}; choose one of {list(APPLY_MODES)}')
+    if key in DERIVED_KEYS and apply != 'value':
+        raise SpecError(f'{where}: a derived key takes apply: value (the draw is the scale)')
+    low, high = _bounds(entry, where)
+    fields = {}
+    if kind == 'normal':
+        for name in ('mean', 'sigma'):
+            if name not in entry:
+                raise SpecError(f'{where}: normal distribution needs "{name}"')
+        mean, sigma = _number(entry['mean'], f'{where}: mean'), \
+            _positive_float(entry['sigma'], f'{where}: sigma')
+        low = max(low, mean - TRUNCATION_SIGMA * sigma)
+        high = min(high, mean + TRUNCATION_SIGMA * sigma)
+        if not low < high:
+            raise SpecError(f'{where}: bounds exclude the +-3 sigma interval around the mean')
+        fields.update(mean=mean, sigma=sigma)
+    elif kind == 'uniform':
+        if not (math.isfinite(low) and math.isfinite(high)):
+            raise SpecError(f'{where}: uniform distribution needs finite bounds [low, high]')
+    else:
+        values = entry.get('values')
+        if not isinstance(values, (list, tuple)) or not values:
+            raise SpecError(f'{where}: list distribution needs a non-empty "values" list')
+        values = tuple(_number(v, f'{where}: values') for v in values)
+        if any(v < low or v > high for v in values):
+            raise SpecError(f'{where}: values {list(values)} leave the bounds [{low}, {high}]')
+        fields['values'] = values
+    description = str(entry.get('description', ''))
+    return Dispersion(key, node, param, index, kind, low=low, high=high, apply=apply,
+                      description=description, **fields)
+
+
+def parse(document, path='<campaign>', campaign_dir='.'):
+    """Validate a campaign document (already loaded YAML) into a `CampaignSpec`."""
+    from rlv_bringup.core import scenarios
+    if not isinstance(document, dict):
+        raise SpecError(f'{path}: top level must be a mapping of campaign fields')
+    _check_fields(document, DEFAULTS, path)
+    merged = {**DEFAULTS, **document}
+    base_path = _resolve_base(merged['base'], campaign_dir)
+    try:
+        base_document = read_document(base_path)
+    except ValueError as err:
+        raise SpecError(str(err)) from None
+    names = merged['scenarios']
+    if not isinstance(names, list) or not names:
+        raise SpecError(f'scenarios must be a non-empty list, got {names!r}')
+    for name in names:
+        if name not in scenarios.SCENARIOS:
+            raise SpecError(f'unknown scenario {name!r}; choose from '
+                            f'{list(scenarios.SCENARIOS)}{_closest(str(name), scenarios.SCENARIOS)}')
+    if len(set(names)) != len(names):
+        raise SpecError(f'scenarios must be unique, got {names!r}')
+    entries = merged['dispersions']
+    if not isinstance(entries, list):
+        raise SpecError(f'dispersions must be a list, got {entries!r}')
+    keys = valid_keys(base_document)
+    dispersions = tuple(parse_dispersion(entry, keys, i) for i, entry in enumerate(entries))
+    seen = [d.key for d in dispersions]
+    duplicates = sorted({k for k in seen if seen.count(k) > 1})
+    if duplicates:
+        raise SpecError(f'dispersion keys appear twice: {duplicates}')
+    retain = merged['retain_worst']
+    if isinstance(retain, bool) or not isinstance(retain, int) or retain < 0:
+        raise SpecError(f'retain_worst must be an integer >= 0, got {retain!r}')
+    if not isinstance(merged['worst_metric'], str):
+        raise SpecError(f"worst_metric must be a summary figure name, got "
+                        f"{merged['worst_metric']!r}")
+    return CampaignSpec(
+        path=os.path.abspath(path) if path != '<campaign>' else path, base_path=base_path,
+        base_document=base_document, scenarios=tuple(names),
+        runs=_positive_int(merged['runs'], 'runs'), seed=_seed(merged['seed']),
+        duration=_positive_float(merged['duration'], 'duration'), retain_worst=retain,
+        worst_metric=merged['worst_metric'],
+        envelope_step=_positive_float(merged['envelope_step'], 'envelope_step'),
+        dispersions=dispersions)
+
+
+def load(path):
+    """Read and validate a campaign file; `SpecError` names the first problem."""
+    if not os.path.isfile(path):
+        raise SpecError(f'campaign file not found: {path}')
+    try:
+        with open(path, encoding='utf-8') as stream:
+            document = yaml.safe_load(stream)
+    except yaml.YAMLError as err:
+        raise SpecError(f'campaign file {path} is not valid YAML: {err}') from None
+    return parse(document, path, os.path.dirname(os.path.abspath(path)))
