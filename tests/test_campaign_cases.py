@@ -55,3 +55,29 @@ def test_every_shipped_dispersion_changes_the_flight(campaign, nominal):
                           equal_nan=True):
             unchanged.append(dispersion.key)
     assert not unchanged, f'dispersions without effect on the flight: {unchanged}'
+
+
+def _record(campaign, values, dispersions, duration):
+    from rlv_campaign import runner
+    document = cases.apply_dispersions(campaign.base_document, dispersions, values)
+    return runner.fly_task(0, SCENARIO, 1, values, document, duration, 0.01, 1.0,
+                           'cases/case_00000.yaml')
+
+
+def test_a_diverging_flight_is_a_row_with_its_cause(campaign):
+    limit = next(d for d in campaign.dispersions if d.key == spec.TORQUE_LIMIT_SCALE_KEY)
+    # 4e5 N m -> 1e3 N m: the vehicle cannot follow the bank manoeuvre and departs.
+    record = _record(campaign, {limit.key: 2.5e-3}, (limit,), 60.0)
+    assert record['status'] == 'diverged'
+    assert 'exceeds 30 deg' in record['cause']
+    assert record['summary']['steps'] < 6000 and record['envelope']
+
+
+def test_a_flight_that_raises_is_a_failed_row(campaign):
+    keys = spec.valid_keys(campaign.base_document)
+    speed = spec.parse_dispersion({'key': 'rlv_plant.initial.speed', 'distribution': 'list',
+                                   'values': [-1.0]}, keys, 0)
+    record = _record(campaign, {speed.key: -1.0}, (speed,), DURATION_S)
+    assert record['status'] == 'failed'
+    assert 'initial.speed' in record['cause']
+    assert record['summary'] is None
