@@ -127,3 +127,22 @@ def test_shipped_campaign_disperses_what_the_paper_campaign_needs():
     # The stored form reads back into the same campaign (what --resume relies on).
     again = spec.parse(campaign.to_document())
     assert again.to_document() == campaign.to_document()
+
+
+def test_campaign_package_never_imports_ros():
+    """Campaigns run on plain Dask workers: no rclpy or message package anywhere."""
+    import ast
+    import pathlib
+    package = pathlib.Path(REPO_ROOT_CAMPAIGN) / 'ros2_ws' / 'src' / 'rlv_campaign'
+    offenders = []
+    for path in sorted((package / 'rlv_campaign').rglob('*.py')):
+        for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module] if isinstance(node, ast.ImportFrom) and node.module
+                     else [])
+            offenders += [f'{path.name}: {n}' for n in names
+                          if n.split('.')[0] in ('rclpy', 'rosidl', 'rosbag2')
+                          or n.split('.')[0].endswith('_msgs')]
+    assert not offenders, offenders
+    assert (package / 'resource' / 'rlv_campaign').is_file()
+    assert 'install_scripts=$base/lib/rlv_campaign' in (package / 'setup.cfg').read_text()

@@ -68,7 +68,7 @@ def _resume_spec(args):
         value = getattr(args, name)
         if value is not None and value != getattr(spec, name):
             raise spec_mod.SpecError(f'--resume {args.resume}: --{name} {value} differs from '
-                                     f'the campaign\'s {getattr(spec, name)}')
+                                     f"the campaign's {getattr(spec, name)}")
     if args.campaign is not None:
         given = spec_mod.load(args.campaign).with_overrides(seed=args.seed,
                                                             duration=args.duration)

@@ -122,6 +122,10 @@ class Progress:
         self.stream = stream
         self.quiet = quiet
 
+    def restart(self):
+        """Count time from now (the cluster is up, the flights are submitted)."""
+        self.start = time.monotonic()
+
     def update(self, status, force=False):
         """Count one finished flight and print a line when due."""
         self.done += 1
@@ -202,6 +206,17 @@ def _fly_series(document, scenario, duration, case_file):
                           label=case_file).timeseries
 
 
+def _previous_wall(out_dir):
+    """Wall time of the earlier sessions of a resumed campaign [s] (0 for a new one)."""
+    import json
+    path = os.path.join(out_dir, results.CAMPAIGN_JSON)
+    try:
+        with open(path, encoding='utf-8') as stream:
+            return float(json.load(stream).get('wall_time_all_sessions_s', 0.0))
+    except (OSError, ValueError):
+        return 0.0
+
+
 def versions():
     """Versions of what computed the results (campaign.json)."""
     import importlib.metadata as metadata
@@ -263,6 +278,7 @@ def run_campaign(spec, out_dir, workers=None, scheduler=None, quiet=False):
             print(f'campaign: scheduler {address}, {len(cluster_workers)} workers',
                   file=sys.stderr, flush=True)
         futures = _submit_flights(client, spec, prepared, pending, dt)
+        progress.restart()
         try:
             _collect(futures, spec, prepared, out_dir, progress)
         except CampaignInterrupted as err:
@@ -277,6 +293,7 @@ def run_campaign(spec, out_dir, workers=None, scheduler=None, quiet=False):
             cluster.close()
     results.write_table(out_dir, records)
     results.write_envelope(out_dir, records, spec.scenarios, spec.envelope_step)
+    wall = time.monotonic() - start
     statuses = {}
     for record in records:
         statuses[record['status']] = statuses.get(record['status'], 0) + 1
@@ -287,7 +304,8 @@ def run_campaign(spec, out_dir, workers=None, scheduler=None, quiet=False):
         'cluster_workers': cluster_workers,
         'workers_that_ran_tasks': sorted({r['worker'] for r in records if r['worker']}),
         'started_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime(start_wall)),
-        'wall_time_s': time.monotonic() - start,
+        'wall_time_s': wall,
+        'wall_time_all_sessions_s': _previous_wall(out_dir) + wall,
         'flights_this_session': progress.done,
         'flights_total': len(records),
         'expected_flights': spec.runs * len(spec.scenarios),

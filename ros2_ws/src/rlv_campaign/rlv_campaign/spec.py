@@ -329,8 +329,9 @@ def parse(document, path='<campaign>', campaign_dir='.'):
         raise SpecError(f'scenarios must be a non-empty list, got {names!r}')
     for name in names:
         if name not in scenarios.SCENARIOS:
+            hint = _closest(str(name), scenarios.SCENARIOS)
             raise SpecError(f'unknown scenario {name!r}; choose from '
-                            f'{list(scenarios.SCENARIOS)}{_closest(str(name), scenarios.SCENARIOS)}')
+                            f'{list(scenarios.SCENARIOS)}{hint}')
     if len(set(names)) != len(names):
         raise SpecError(f'scenarios must be unique, got {names!r}')
     entries = merged['dispersions']
