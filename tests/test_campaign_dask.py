@@ -201,3 +201,25 @@ def test_killed_worker_loses_and_duplicates_no_run(cluster, tmp_path):
     survivors = set(cluster.worker_addresses())
     assert len(survivors) == 1
     assert survivors <= {r['worker'] for r in rows}
+
+
+def test_report_fills_the_generated_section_of_a_docs_page(flown, tmp_path):
+    out, _ = flown
+    docs = tmp_path / 'campaigns.md'
+    source = os.path.join(REPO_ROOT_CAMPAIGN, 'docs', 'campaigns.md')
+    with open(source, encoding='utf-8') as stream:
+        text = stream.read()
+    docs.write_text(text)
+    proc = subprocess.run(CLI[:2] + ['rlv_campaign.report', str(out), '--docs', str(docs)],
+                          capture_output=True, text=True, timeout=TIMEOUT_S)
+    assert proc.returncode == 0, proc.stderr
+    filled = docs.read_text()
+    head = text.split('<!-- BEGIN campaign results')[0]
+    assert filled.startswith(head) and filled.rstrip().endswith('<!-- END campaign results -->')
+    section = filled.split('<!-- BEGIN campaign results')[1]
+    assert f'{RUNS} runs x 3 scenarios' in section
+    for scenario in SCENARIOS:
+        assert f'| {scenario} | {RUNS} | 0 + 0 |' in section
+    for figure in ('envelope.png', 'cdf_max_error.png', 'worst_vs_dispersions.png'):
+        assert f'figures/campaign/{figure}' in section
+        assert (tmp_path / 'figures' / 'campaign' / figure).is_file()

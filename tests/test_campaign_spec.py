@@ -18,11 +18,29 @@ KS_SIGNIFICANCE = 1e-3          # a correct sampler fails this 1 time in 1000
 DRAWS = 4000
 
 
+UNKNOWN_KEY = {'key': 'rlv_plant.uncertainty.inertia_scal[0]', 'distribution': 'normal',
+               'mean': 1.0, 'sigma': 0.1}
+BAD_DISTRIBUTION = {'key': 'rlv_plant.uncertainty.cl_scale', 'distribution': 'gaussian',
+                    'mean': 1.0, 'sigma': 0.1}
+
+
 @pytest.mark.parametrize('dispersion, message', [
-    ({'key': 'rlv_plant.uncertainty.inertia_scal[0]', 'distribution': 'normal', 'mean': 1.0,
-      'sigma': 0.1}, "did you mean 'rlv_plant.uncertainty.inertia_scale'"),
-    ({'key': 'rlv_plant.uncertainty.cl_scale', 'distribution': 'gaussian', 'mean': 1.0,
-      'sigma': 0.1}, "bad distribution 'gaussian'"),
+    (UNKNOWN_KEY, "did you mean 'rlv_plant.uncertainty.inertia_scale'"),
+    (BAD_DISTRIBUTION, "bad distribution 'gaussian'"),
+])
+def test_bad_dispersion_exits_2_naming_it_before_any_flight(tmp_path, dispersion, message):
+    campaign = write_campaign(tmp_path / 'c.yaml', dispersions=[dispersion])
+    out = tmp_path / 'out'
+    proc = run_cli(campaign, '--out', out, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize('dispersion, message', [
+    (UNKNOWN_KEY, "did you mean 'rlv_plant.uncertainty.inertia_scale'"),
+    (BAD_DISTRIBUTION, "bad distribution 'gaussian'"),
     ({'key': 'rlv_plant.uncertainty.cl_scale', 'distribution': 'normal', 'mean': 1.0},
      'needs "sigma"'),
     ({'key': 'rlv_plant.uncertainty.cl_scale', 'distribution': 'uniform'},
@@ -33,15 +51,13 @@ DRAWS = 4000
      'is not numeric'),
     ({'key': 'rlv_plant.uncertainty.cl_scale', 'distribution': 'list', 'values': [1.0],
       'spread': 2}, "unknown field 'spread'"),
+    ({'key': 'rlv_plant.uncertainty.cl_scale', 'distribution': 'normal', 'mean': 1.0,
+      'sigma': 0.1, 'bounds': [2.0, 3.0]}, 'exclude the +-3 sigma interval'),
 ])
-def test_bad_dispersion_exits_2_naming_it_before_any_flight(tmp_path, dispersion, message):
-    campaign = write_campaign(tmp_path / 'c.yaml', dispersions=[dispersion])
-    out = tmp_path / 'out'
-    proc = run_cli(campaign, '--out', out, timeout=120)
-    assert proc.returncode == 2, proc.stderr
-    assert message in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1
-    assert not out.exists()
+def test_bad_dispersion_is_named(dispersion, message):
+    with pytest.raises(spec.SpecError) as error:
+        spec.parse({'dispersions': [dispersion]})
+    assert message in str(error.value)
 
 
 def test_unknown_campaign_field_and_scenario_are_named(tmp_path):

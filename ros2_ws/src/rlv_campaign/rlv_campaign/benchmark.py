@@ -3,14 +3,14 @@
 Usage::
 
     scripts/benchmark_campaign.sh [--flights N] [--duration S] [--short-flights N]
-        [--max-workers W] [--json FILE]
+        [--max-workers W] [--repeats R] [--json FILE]
 
 Measured, on a loopback LocalCluster of 1 .. W single-threaded worker processes (each
 started and warmed by one flight before timing, so imports are not in the rates):
 
 * in-process cost of `rlv_campaign.flight.fly` for a ``--duration`` flight and for a one-step
   flight (the per-flight set-up: parameter resolution, building the plant tables);
-* per worker count: flights/s on ``--flights`` dispersed flights of ``--duration`` seconds,
+* per worker count (the fastest of ``--repeats`` batches): flights/s on ``--flights`` dispersed flights of ``--duration`` seconds,
   scaling efficiency ``rate(W) / (W rate(1))``, and the wall time of one-step flights per
   task and worker (the overhead per task: set-up + Dask scheduling + result transfer);
 * the cluster start-up time;
@@ -63,7 +63,7 @@ def _fly_status(document, duration):
     return flight.fly(document, 'proposed', duration).status
 
 
-def measure(spec, flights, duration, short_flights, max_workers):
+def measure(spec, flights, duration, short_flights, max_workers, repeats=2):
     """All figures of the module docstring as a dict."""
     import logging
 
@@ -74,6 +74,7 @@ def measure(spec, flights, duration, short_flights, max_workers):
     _median_fly(documents[0], ONE_STEP_S, 1)                     # imports, caches
     out['in_process_setup_s'] = _median_fly(documents[0], ONE_STEP_S, 3)
     out['in_process_flight_s'] = _median_fly(documents[0], duration, 3)
+    out['repeats'] = repeats
     steps = int(round(duration / ONE_STEP_S))
     out['step_cost_s'] = max(out['in_process_flight_s'] - out['in_process_setup_s'], 0.0) / steps
     per_workers = {}
@@ -85,8 +86,11 @@ def measure(spec, flights, duration, short_flights, max_workers):
         client = Client(cluster)
         _timed_batch(client, documents[:workers], ONE_STEP_S)      # warm every worker
         startup = time.perf_counter() - start
-        short_wall, _ = _timed_batch(client, documents[:short_flights], ONE_STEP_S)
-        long_wall, statuses = _timed_batch(client, documents[:flights], duration)
+        # The best of `repeats` batches: on a shared machine the load only ever adds time.
+        short_wall = min(_timed_batch(client, documents[:short_flights], ONE_STEP_S)[0]
+                         for _ in range(repeats))
+        batches = [_timed_batch(client, documents[:flights], duration) for _ in range(repeats)]
+        long_wall, statuses = min(batches, key=lambda batch: batch[0])
         client.close()
         cluster.close()
         per_workers[workers] = {
@@ -139,9 +143,11 @@ def main(argv=None):
     parser.add_argument('--duration', type=float, default=20.0)
     parser.add_argument('--short-flights', type=int, default=20)
     parser.add_argument('--max-workers', type=int, default=min(2, os.cpu_count() or 1))
+    parser.add_argument('--repeats', type=int, default=2,
+                        help='batches per measurement; the fastest counts')
     parser.add_argument('--json', default=None)
     args = parser.parse_args(argv)
-    if min(args.flights, args.short_flights, args.max_workers) < 1 or args.duration <= 0:
+    if min(args.flights, args.short_flights, args.max_workers, args.repeats) < 1 or args.duration <= 0:
         print('benchmark_campaign: error: counts must be >= 1 and --duration > 0',
               file=sys.stderr)
         return 2
@@ -150,7 +156,8 @@ def main(argv=None):
     except spec_mod.SpecError as err:
         print(f'benchmark_campaign: error: {err}', file=sys.stderr)
         return 2
-    figures = measure(spec, args.flights, args.duration, args.short_flights, args.max_workers)
+    figures = measure(spec, args.flights, args.duration, args.short_flights, args.max_workers,
+                      args.repeats)
     print_report(figures)
     if args.json:
         with open(args.json, 'w', encoding='utf-8') as stream:

@@ -111,13 +111,12 @@ def plot_worst_vs_dispersions(rows, scenarios, keys, metric, path):
                     and r.get(metric) is not None]
             ax.scatter([r[f'dispersion.{key}'] for r in mine], [r[metric] for r in mine],
                        s=6, color=_colour(scenario), label=scenario, alpha=0.7)
-        ax.set_xlabel(key, fontsize=7)
+        ax.set_xlabel(key.removeprefix('rlv_plant.'), fontsize=7)
         ax.tick_params(labelsize=7)
-        if i % columns == 0:
-            ax.set_ylabel(metric, fontsize=7)
     for j in range(len(keys), lines * columns):
         axes[j // columns][j % columns].axis('off')
     axes[0][0].legend(fontsize=7)
+    figure.suptitle(f'{metric} against each dispersed value', fontsize=9)
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)

@@ -19,6 +19,7 @@ interrupted campaign keeps every finished flight and ``--resume`` flies only the
 """
 import os
 import platform
+import signal
 import sys
 import time
 import uuid
@@ -91,10 +92,16 @@ def prepare_cases(spec, out_dir):
 def check_flyable(spec, prepared):
     """Resolve run 0's case for every scenario (bad parameters fail before any flight)."""
     from rlv_bringup.core import closed_loop
+
+    from rlv_campaign import spec as spec_mod
     document = prepared[0][2]
     for scenario in spec.scenarios:
-        run_spec = flight_mod.resolve_document(document, scenario, spec.duration)
-        closed_loop.ClosedLoop(run_spec)
+        try:
+            run_spec = flight_mod.resolve_document(document, scenario, spec.duration)
+            closed_loop.ClosedLoop(run_spec)
+        except (ValueError, OSError, KeyError, closed_loop.ComponentError) as err:
+            raise spec_mod.SpecError(f'run 0 of {scenario} cannot be built from its case: '
+                                     f'{type(err).__name__}: {err}') from None
 
 
 def connect(workers=None, scheduler=None):
@@ -105,9 +112,26 @@ def connect(workers=None, scheduler=None):
     if scheduler:
         return Client(scheduler, timeout='30s'), None
     workers = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           host=LOOPBACK, dashboard_address=None, silence_logs=logging.ERROR)
+    # The worker processes inherit an ignored SIGINT: a Ctrl-C in the terminal reaches the
+    # whole process group, and only this process should act on it (it closes the cluster).
+    previous = _set_sigint(signal.SIG_IGN)
+    try:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host=LOOPBACK, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+    finally:
+        _set_sigint(previous)
     return Client(cluster), cluster
+
+
+def _set_sigint(handler):
+    """Install a SIGINT handler; returns the previous one (None off the main thread)."""
+    if handler is None:
+        return None
+    try:
+        return signal.signal(signal.SIGINT, handler)
+    except ValueError:
+        return None
 
 
 class Progress:
@@ -281,12 +305,13 @@ def run_campaign(spec, out_dir, workers=None, scheduler=None, quiet=False):
         progress.restart()
         try:
             _collect(futures, spec, prepared, out_dir, progress)
+            records = results.read_records(out_dir, spec.scenarios, spec.runs)
+            if spec.retain_worst:
+                retained = _retain_worst(client, spec, out_dir, records, prepared)
         except CampaignInterrupted as err:
             interrupted = err
             client.cancel(list(futures))
-        records = results.read_records(out_dir, spec.scenarios, spec.runs)
-        if interrupted is None and spec.retain_worst:
-            retained = _retain_worst(client, spec, out_dir, records, prepared)
+            records = results.read_records(out_dir, spec.scenarios, spec.runs)
     finally:
         client.close()
         if cluster is not None:
