@@ -7,7 +7,8 @@ with the same draws for every scenario of a run. A case file is then re-flown by
 graph ``scripts/run_sim.sh --params`` (must reproduce it too, and differ from the nominal
 flight: a dispersion that never reaches the plant would make the two equal). Ctrl-C keeps
 the finished flights and ``--resume`` completes the campaign into the same table as an
-uninterrupted run with the same seed (on a LocalCluster, the default path). Last, a worker
+uninterrupted run with the same seed (resumed on a LocalCluster, the default path); the
+report fills a docs page's generated section. Last, a worker
 is killed mid-campaign: no run may be lost or duplicated.
 """
 import json
@@ -47,7 +48,7 @@ def campaign_file(tmp_path_factory):
 @pytest.fixture(scope='module')
 def flown(cluster, campaign_file, tmp_path_factory):
     out = tmp_path_factory.mktemp('campaign') / 'out'
-    proc = run_cli(campaign_file, '--scheduler', cluster.address, '--out', out)
+    proc = run_cli(campaign_file, '--scheduler', cluster.address, '--out', out, '--no-report')
     assert proc.returncode == 0, proc.stderr
     return out, proc
 
@@ -83,7 +84,6 @@ def test_campaign_on_real_scheduler_and_workers_fills_the_table(cluster, flown):
     assert set(info['workers_that_ran_tasks']) <= set(cluster.worker_addresses())
     assert {r['worker'] for r in rows} == set(info['workers_that_ran_tasks'])
     assert info['spec']['seed'] == SEED and info['versions']['distributed']
-    assert (out / 'report.md').is_file() and (out / 'envelope.png').is_file()
     assert len(list((out / 'timeseries').glob('*/case_*.parquet'))) == len(SCENARIOS)
     assert 'ETA' in proc.stderr
 
@@ -147,13 +147,12 @@ def test_case_file_refly_in_node_graph_reproduces_row_and_differs_from_nominal(
 
 
 def test_interrupted_campaign_keeps_flights_and_resume_matches_a_fresh_run(
-        flown, campaign_file, tmp_path):
+        cluster, flown, campaign_file, tmp_path):
     fresh, _ = flown
     out = tmp_path / 'out'
     total = RUNS * len(SCENARIOS)
-    # One local worker, so that the interrupt comes while flights are still pending.
-    proc = subprocess.Popen(CLI + [str(campaign_file), '--workers', '1', '--out', str(out),
-                                   '--no-report'],
+    proc = subprocess.Popen(CLI + [str(campaign_file), '--scheduler', cluster.address,
+                                   '--out', str(out), '--no-report'],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert wait_for(lambda: count_records(out) >= 1, TIMEOUT_S)
@@ -168,7 +167,8 @@ def test_interrupted_campaign_keeps_flights_and_resume_matches_a_fresh_run(
     assert 1 <= kept < total, kept
     info = json.loads((out / 'campaign.json').read_text())
     assert info['interrupted'] and not info['complete']
-    resumed = run_cli('--resume', out, '--workers', '1')
+    # Resumed on a LocalCluster of one worker: the default path flies the rest.
+    resumed = run_cli('--resume', out, '--workers', '1', '--no-report')
     assert resumed.returncode == 0, resumed.stderr
     assert f'{kept} already flown, {total - kept} to fly' in resumed.stderr
     assert comparable(read_rows(out)) == comparable(read_rows(fresh))
@@ -213,6 +213,9 @@ def test_report_fills_the_generated_section_of_a_docs_page(flown, tmp_path):
     proc = subprocess.run(CLI[:2] + ['rlv_campaign.report', str(out), '--docs', str(docs)],
                           capture_output=True, text=True, timeout=TIMEOUT_S)
     assert proc.returncode == 0, proc.stderr
+    report = (out / 'report.md').read_text()
+    assert '| metric | scenario | mean | std | P50 | P95 | P99 | max |' in report
+    assert 'bootstrap 95 % CI' in report
     filled = docs.read_text()
     head = text.split('<!-- BEGIN campaign results')[0]
     assert filled.startswith(head) and filled.rstrip().endswith('<!-- END campaign results -->')

@@ -41,6 +41,14 @@ def _fmt(value, digits=4):
     return f'{value:.{digits}g}'
 
 
+def _load_text(info):
+    load = info.get('load_average_1min')
+    if not load:
+        return ''
+    return (f", client host load average {load[0]:.1f} -> {load[1]:.1f} on "
+            f"{info.get('cpu_count')} cores")
+
+
 def _colour(scenario):
     return COLOURS.get(scenario, None)
 
@@ -181,7 +189,8 @@ def report_body(out_dir, figure_prefix=''):
         f"seed {spec['seed']}, {len(keys)} dispersed parameters, base "
         f"`{os.path.basename(spec['base'])}`. {info['flights_total']} flights; last session "
         f"{info['flights_this_session']} flights in {info['wall_time_s']:.1f} s wall on "
-        f"{len(info['workers_that_ran_tasks'])} workers (scheduler {info['scheduler']}); "
+        f"{len(info['workers_that_ran_tasks'])} workers (scheduler {info['scheduler']}"
+        f"{_load_text(info)}); "
         f"commit `{(versions.get('git_commit') or 'unknown')[:10]}`."
         + ('' if info['complete'] else ' **Incomplete campaign.**'),
         '',

@@ -277,6 +277,7 @@ def run_campaign(spec, out_dir, workers=None, scheduler=None, quiet=False):
     """
     start_wall = time.time()
     start = time.monotonic()
+    load_start = os.getloadavg()[0]
     os.makedirs(out_dir, exist_ok=True)
     import yaml
     with open(os.path.join(out_dir, results.CAMPAIGN_YAML), 'w', encoding='utf-8') as stream:
@@ -330,6 +331,8 @@ def run_campaign(spec, out_dir, workers=None, scheduler=None, quiet=False):
         'workers_that_ran_tasks': sorted({r['worker'] for r in records if r['worker']}),
         'started_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime(start_wall)),
         'wall_time_s': wall,
+        'load_average_1min': [load_start, os.getloadavg()[0]],
+        'cpu_count': os.cpu_count(),
         'wall_time_all_sessions_s': _previous_wall(out_dir) + wall,
         'flights_this_session': progress.done,
         'flights_total': len(records),
