@@ -1,6 +1,6 @@
 """The 6-DOF truth model RLVPlant (docs/plant.md).
 
-Validates: the initial conditions (paper's attitude, design-notes flight condition); the fast
+Validates: the initial conditions (paper's attitude, the documented flight condition); the fast
 derivative against an independent composition of the readable modules (atmosphere, AeroModel,
 rigid_body, disturbance) at random states; Df_true and Dd_true of eq. (3) against central
 finite differences of the recorded states; torque clamping; the continuous Euler roll; the
@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 from rlv_common.core.com_model import attitude_kinematics_matrix, gyroscopic_acceleration
 from rlv_common.core.params import ParamFileError
-from rlv_dynamics.core import frames, rigid_body
+from rlv_common.core import frames
+from rlv_dynamics.core import rigid_body
 from rlv_dynamics.core.plant import (PARAMETER_DEFAULTS, PlantConfig, PlantError, PlantOutputs,
                                      RLVPlant)
 from rlv_dynamics.core.vehicle import default_vehicle_path, VehicleFileError
@@ -239,7 +240,7 @@ def test_time_is_step_times_dt():
 
 def test_default_disturbance_and_limit_documented_values():
     config = PlantConfig()
-    assert config.torque_limit == (5e5, 5e5, 5e5)
+    assert config.torque_limit == (4e5, 4e5, 4e5)
     assert config.disturbance.enabled
     assert max(config.disturbance.amplitude) == 2e4
     assert dataclasses.replace(config, disturbance=dataclasses.replace(

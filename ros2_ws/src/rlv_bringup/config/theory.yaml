@@ -1,9 +1,10 @@
-# Theory-consistent configuration of Mu et al. (IEEE Access 2019): Table 3 gains EXCEPT
-# gamma_Omega = gamma_omega = 0.5 (eqs. 21, 39 require 0 < gamma < 1); every other value is
-# identical to paper.yaml, with the documented choices for everything the paper
-# leaves open (docs/scenarios.md explains each value). ONE file for the in-process reference
-# loop (scripts/run_reference.sh --params) and the node graph (--ros-args --params-file).
-# SI units and radians unless a key says _deg.
+# Table 3 gains of Mu et al. (IEEE Access 2019) EXCEPT gamma_Omega = gamma_omega = 0.5, the
+# one condition Table 3 visibly breaks (eqs. 21, 39 require 0 < gamma < 1); every other value
+# is identical to paper.yaml. It does NOT meet the paper's other conditions: check_gains.sh
+# fails 12 of 44 on it (Table 1 / eq. (10): E11a and E11b of the SESO; eq. (32), P and Q of
+# (31) for both controllers). config/conditions.yaml is the gain set that meets all 44.
+# ONE file for the in-process reference loop (scripts/run_reference.sh --params) and the
+# node graph (--ros-args --params-file). SI units and radians unless a key says _deg.
 /**:
   ros__parameters:
     dt: 0.01                      # s, flight-software step (paper: 0.01 s, 100 Hz)
@@ -17,7 +18,7 @@ rlv_plant:
     initial:
       attitude_deg: [51.2452, -2.0498, 180.0]    # alpha, beta, Euler roll (paper, Sec. V)
       angular_velocity_deg_s: [0.0, 0.0, 0.0]    # paper, Sec. V
-      altitude: 70000.0           # m (design notes sec. 1: Mach 20 at 70 km)
+      altitude: 70000.0           # m (Mach 20 at 70 km; Mach 3 near 500 s, docs/plant.md)
       speed: 5941.0               # m/s
       flight_path_angle_deg: -0.5
     disturbance:
@@ -29,7 +30,7 @@ rlv_plant:
 
 rlv_guidance:
   ros__parameters:                # rlv_guidance defaults, written out (docs/guidance.md)
-    alpha_schedule:               # alpha_d(Mach), piecewise linear (design notes sec. 1)
+    alpha_schedule:               # alpha_d(Mach), piecewise linear (docs/guidance.md)
       mach: [3.0, 6.0, 10.0, 20.0]
       alpha_deg: [20.0, 30.0, 45.0, 51.2452]
     beta_deg: 0.0                 # beta_d
