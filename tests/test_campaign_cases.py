@@ -10,10 +10,9 @@ comparison itself is sound.
 """
 import os
 
+from campaign_helpers import REPO_ROOT_CAMPAIGN
 import numpy as np
 import pytest
-
-from campaign_helpers import REPO_ROOT_CAMPAIGN
 from rlv_campaign import cases, flight, spec
 
 DURATION_S = 3.0      # long enough for the torque limit to matter (saturation starts < 1 s)

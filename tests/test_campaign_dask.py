@@ -17,11 +17,20 @@ import os
 import signal
 import subprocess
 
+from campaign_helpers import (
+    CLI,
+    comparable,
+    count_records,
+    DaskCluster,
+    read_rows,
+    REPO_ROOT_CAMPAIGN,
+    run_cli,
+    TIMEOUT_S,
+    wait_for,
+    write_campaign,
+)
 import numpy as np
 import pytest
-
-from campaign_helpers import (CLI, DaskCluster, REPO_ROOT_CAMPAIGN, TIMEOUT_S, comparable,
-                              count_records, read_rows, run_cli, wait_for, write_campaign)
 from rlv_campaign import results
 
 RUNS, DURATION_S, SEED = 3, 2.0, 11

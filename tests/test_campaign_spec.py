@@ -7,12 +7,11 @@ per-run seed against numpy's own ``SeedSequence.spawn``, the truncated normal ag
 """
 import os
 
+from campaign_helpers import REPO_ROOT_CAMPAIGN, run_cli, write_campaign
 import numpy as np
 import pytest
-from scipy import stats
-
-from campaign_helpers import REPO_ROOT_CAMPAIGN, run_cli, write_campaign
 from rlv_campaign import cases, dispersions, spec
+from scipy import stats
 
 KS_SIGNIFICANCE = 1e-3          # a correct sampler fails this 1 time in 1000
 DRAWS = 4000

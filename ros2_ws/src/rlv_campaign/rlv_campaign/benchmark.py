@@ -10,9 +10,10 @@ started and warmed by one flight before timing, so imports are not in the rates)
 
 * in-process cost of `rlv_campaign.flight.fly` for a ``--duration`` flight and for a one-step
   flight (the per-flight set-up: parameter resolution, building the plant tables);
-* per worker count (the fastest of ``--repeats`` batches): flights/s on ``--flights`` dispersed flights of ``--duration`` seconds,
-  scaling efficiency ``rate(W) / (W rate(1))``, and the wall time of one-step flights per
-  task and worker (the overhead per task: set-up + Dask scheduling + result transfer);
+* per worker count (the fastest of ``--repeats`` batches): flights/s on ``--flights``
+  dispersed flights of ``--duration`` seconds, scaling efficiency ``rate(W) / (W rate(1))``,
+  and the wall time of one-step flights per task and worker (the overhead per task: set-up +
+  Dask scheduling + result transfer);
 * the cluster start-up time;
 * the projected wall time of 1000 flights of 500 s on the largest worker count: start-up +
   1000 (overhead + 50000 steps x step cost) / (W x efficiency), the step cost from the
@@ -147,7 +148,8 @@ def main(argv=None):
                         help='batches per measurement; the fastest counts')
     parser.add_argument('--json', default=None)
     args = parser.parse_args(argv)
-    if min(args.flights, args.short_flights, args.max_workers, args.repeats) < 1 or args.duration <= 0:
+    counts = (args.flights, args.short_flights, args.max_workers, args.repeats)
+    if min(counts) < 1 or args.duration <= 0:
         print('benchmark_campaign: error: counts must be >= 1 and --duration > 0',
               file=sys.stderr)
         return 2

@@ -16,8 +16,7 @@ import signal
 import sys
 import time
 
-from rlv_campaign import results
-from rlv_campaign import runner
+from rlv_campaign import results, runner
 from rlv_campaign import spec as spec_mod
 
 EXIT_OK = 0

@@ -171,6 +171,7 @@ def read_table(out_dir):
 def envelope_table(records, scenarios, step):
     """Percentile envelope per scenario, bin and axis of the records' peak |error| [deg]."""
     import pyarrow as pa
+
     from rlv_campaign.flight import ENVELOPE_AXES
     columns = {'scenario': [], 't_s': [], 'axis': [], 'runs': []}
     for q in ENVELOPE_PERCENTILES:

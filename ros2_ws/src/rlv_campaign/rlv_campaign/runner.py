@@ -24,10 +24,9 @@ import sys
 import time
 import uuid
 
-from rlv_campaign import cases
+from rlv_campaign import cases, results
 from rlv_campaign import dispersions as draws
 from rlv_campaign import flight as flight_mod
-from rlv_campaign import results
 
 PROGRESS_PERIOD_S = 2.0
 LOOPBACK = '127.0.0.1'

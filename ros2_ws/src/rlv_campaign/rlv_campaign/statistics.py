@@ -71,6 +71,7 @@ def _rows(table):
 def numeric_metrics(table):
     """Summary columns that are numbers (not keys, dispersions or wall-clock figures)."""
     import pyarrow as pa
+
     from rlv_campaign import results
     skip = set(results.KEY_COLUMNS) | set(results.NONDETERMINISTIC_COLUMNS)
     return [field.name for field in table.schema
