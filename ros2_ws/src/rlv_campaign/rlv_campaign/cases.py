@@ -66,16 +66,10 @@ def _combine(base, draw, apply):
     return draw
 
 
-def _plant_default(node, param):
-    if node != 'rlv_plant':
-        return None
-    from rlv_dynamics.core import plant
-    return plant.PARAMETER_DEFAULTS.get(param)
-
-
 def _apply_one(document, dispersion, draw):
     params = _params_block(document, dispersion.node)
-    value = _get(params, dispersion.param, _plant_default(dispersion.node, dispersion.param))
+    value = _get(params, dispersion.param,
+                 spec_mod.declared_default(dispersion.node, dispersion.param))
     if isinstance(value, list):
         value = [float(v) for v in value]
         targets = range(len(value)) if dispersion.index < 0 else (dispersion.index,)

@@ -23,8 +23,8 @@ dispersed parameters::
         bounds: [-1.0, 1.0]
         apply: add                  # value (default) | add (to the base value) | scale
 
-A key is ``<node>.<parameter>[<index>]`` of the base file (``rlv_plant`` also accepts every
-plant parameter with a default, e.g. ``uncertainty.*``); without an index a list parameter
+A key is ``<node>.<parameter>[<index>]`` of the base file or of the parameters the node
+declares with a default (e.g. ``rlv_plant.uncertainty.*``); without an index a list parameter
 receives the same draw on every element. ``actuator.torque_limit_scale`` scales the
 actuator limit of the plant and the inner controller together and rescales the outer
 acceleration limit with it (one actuator, one limit; `rlv_bringup.core.scenarios`).
@@ -177,8 +177,12 @@ def _positive_float(value, name):
 
 
 def _closest(word, candidates):
-    match = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.5)
-    return f'; did you mean {match[0]!r}?' if match else ''
+    from rlv_common.core import params as params_mod
+    match = params_mod.closest_name(word, list(candidates))
+    if match is None:
+        close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
+        match = close[0] if close else None
+    return f'; did you mean {match!r}?' if match else ''
 
 
 def _check_fields(mapping, allowed, where):
@@ -207,17 +211,26 @@ def read_document(path):
         return yaml.safe_load(stream) or {}
 
 
+def declared_default(node, param):
+    """The default a node declares for ``param`` (None when it declares none)."""
+    from rlv_bringup.core import scenarios
+    return scenarios.node_declarations().get(node, {}).get(param)
+
+
 def valid_keys(document):
-    """``{key: base value}`` of every parameter a dispersion may target."""
+    """``{key: base value}`` of every parameter a dispersion may target.
+
+    The parameters of the base file and every parameter the nodes declare with a default
+    (`rlv_bringup.core.scenarios.node_declarations`), the file's value first.
+    """
+    from rlv_bringup.core import scenarios
     from rlv_common.core import params as params_mod
-    from rlv_dynamics.core import plant
+    declarations = scenarios.node_declarations()
     keys = {}
-    for node, block in document.items():
+    for node in list(document) + [n for n in declarations if n not in document]:
         flat = {}
-        params_mod._flatten('', (block or {}).get('ros__parameters') or {}, flat)
-        if node == 'rlv_plant':
-            flat = {**plant.PARAMETER_DEFAULTS, **flat}
-        for param, value in flat.items():
+        params_mod._flatten('', ((document.get(node) or {}).get('ros__parameters') or {}), flat)
+        for param, value in {**declarations.get(node, {}), **flat}.items():
             keys[f'{node}.{param}'] = value
     return keys
 
