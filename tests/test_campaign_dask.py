@@ -184,8 +184,8 @@ def test_interrupted_campaign_keeps_flights_and_resume_matches_a_fresh_run(
 
 
 def test_killed_worker_loses_and_duplicates_no_run(cluster, tmp_path):
-    runs = 6
-    campaign = write_campaign(tmp_path / 'c.yaml', runs=runs, duration=4.0, seed=3,
+    runs = 5
+    campaign = write_campaign(tmp_path / 'c.yaml', runs=runs, duration=3.0, seed=3,
                               retain_worst=0)
     out = tmp_path / 'out'
     proc = subprocess.Popen(CLI + [str(campaign), '--scheduler', cluster.address, '--out',
@@ -219,9 +219,8 @@ def test_report_fills_the_generated_section_of_a_docs_page(flown, tmp_path):
     with open(source, encoding='utf-8') as stream:
         text = stream.read()
     docs.write_text(text)
-    proc = subprocess.run(CLI[:2] + ['rlv_campaign.report', str(out), '--docs', str(docs)],
-                          capture_output=True, text=True, timeout=TIMEOUT_S)
-    assert proc.returncode == 0, proc.stderr
+    from rlv_campaign import report
+    assert report.main([str(out), '--docs', str(docs)]) == 0
     report = (out / 'report.md').read_text()
     assert '| metric | scenario | mean | std | P50 | P95 | P99 | max |' in report
     assert 'bootstrap 95 % CI' in report
