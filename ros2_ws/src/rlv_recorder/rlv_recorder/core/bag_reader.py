@@ -47,8 +47,8 @@ class CorruptBagError(BagError):
     """The MCAP file is damaged beyond recovery."""
 
 
-RECOVERY_HINT = ('read the intact chunks with --skip-damaged, or rewrite the bag without the '
-                 'damage with scripts/bag_info.sh BAG --repair')
+RECOVERY_HINT = ('recover the intact chunks with scripts/bag_info.sh BAG --repair (or read '
+                 'them with bag_info/replay --skip-damaged)')
 
 
 class DamagedBagError(CorruptBagError):
