@@ -93,7 +93,7 @@ def render(described):
         for damage in recovery.get('damage', []):
             where = f'chunk {damage["chunk"]} at byte {damage["offset"]}' \
                 if damage['chunk'] else f'byte {damage["offset"]}'
-            lines.append(f'  skipped:    {where}: {damage["cause"]}')
+            lines.append(f'  damage:     {where}: {damage["cause"]}')
     if described.get('long_schema_names'):
         lines.append('Schemas:      dependency lines say MSG: pkg/msg/Type (Foxglove cannot '
                      'decode them); run with --repair to rewrite them')
