@@ -11,6 +11,8 @@ dispersion key, bad distribution, bad option), nothing was flown; 130/143 interr
 Ctrl-C/SIGTERM, the finished flights are kept and ``--resume DIR`` continues.
 """
 import argparse
+import dataclasses
+import json
 import os
 import signal
 import sys
@@ -76,7 +78,17 @@ def _resume_spec(args):
         if mine != theirs:
             raise spec_mod.SpecError(f'{args.campaign} differs from the campaign in '
                                      f'{args.resume} (only --runs may change on resume)')
+    spec = dataclasses.replace(spec, path=_original_path(args.resume, spec.path))
     return spec.with_overrides(runs=args.runs), args.resume
+
+
+def _original_path(out_dir, fallback):
+    """The campaign file the directory was started from (campaign.json), else ``fallback``."""
+    try:
+        with open(os.path.join(out_dir, results.CAMPAIGN_JSON), encoding='utf-8') as stream:
+            return json.load(stream)['spec']['path']
+    except (OSError, ValueError, KeyError):
+        return fallback
 
 
 def resolve(args):
