@@ -69,7 +69,8 @@ class RLVPlant:
                 raise VehicleFileError(f'vehicle file {self.vehicle.path}: pitch trim mode '
                                        'schedule needs pitch_trim.mach and alpha_deg')
         self.aero = AeroModel(self.vehicle, dict(c.aero_scales))
-        self.atmosphere = US76Atmosphere(extrapolation_ceiling=c.extrapolation_ceiling)
+        self.atmosphere = US76Atmosphere(extrapolation_ceiling=c.extrapolation_ceiling,
+                                         density_scale=c.density_scale)
         self.inertia_nominal = tuple(self.vehicle.inertia)           # J0 (the COM's)
         self.inertia = tuple(j * s for j, s in zip(self.inertia_nominal, c.inertia_scale))
         self.mass = self.vehicle.mass * c.mass_scale
