@@ -30,7 +30,8 @@ every ``--stall-timeout``), end (every node exits within `END_GRACE` of the end 
 flight), and each process's exit (SIGINT -> SIGTERM -> SIGKILL). Past a bound the launcher
 names the node, stops it, writes the summary with the cause and exits 1.
 
-SIGINT / SIGTERM stop every process within 5 s and leave none behind; the summary then has
+SIGINT / SIGTERM stop every node within 5 s, then the recorder (it closes its bag), and
+leave no process behind; the summary then has
 status ``interrupted`` and the simulated time reached, and ``recorder_stats.json`` of the bag
 says the same. A node that dies or reports a fault ends the run with its message (naming the
 missing topic) and exit code 1.
