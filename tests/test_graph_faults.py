@@ -20,9 +20,14 @@ import time
 
 from geometry_msgs.msg import Vector3Stamped
 import pytest
-
-from ros_helpers import assert_no_processes_with, node_argv, ProcessGroup, processes_with
-from ros_helpers import installed_param_file, TopicProbe
+from ros_helpers import (
+    assert_no_processes_with,
+    installed_param_file,
+    node_argv,
+    processes_with,
+    ProcessGroup,
+    TopicProbe,
+)
 
 pytestmark = pytest.mark.integration
 

@@ -18,7 +18,6 @@ import sys
 import types
 
 import pytest
-
 from ros_helpers import assert_no_processes_with
 
 OUTER_TIMEOUT_S = 300.0

@@ -18,7 +18,6 @@ import sys
 import time
 
 import pytest
-
 from ros_helpers import assert_no_processes_with
 
 pytestmark = pytest.mark.integration

@@ -1,8 +1,6 @@
 """The plant's stepping core (`rlv_common.core.stepping`): lockstep, flow control, real time."""
 import pytest
-
-from rlv_common.core.stepping import (FINISH, FlowWindow, HOLD, PlantStepper, PUBLISH,
-                                      RealTimeStats)
+from rlv_common.core.stepping import FINISH, FlowWindow, HOLD, PlantStepper, PUBLISH, RealTimeStats
 
 
 def test_lockstep_runs_every_step_once_in_order():

@@ -54,12 +54,12 @@ import threading
 import time
 
 import numpy as np
-import yaml
-
-from rlv_bringup.core import scenarios, timeseries
 from rlv_common import topics
 from rlv_common.node_main import PUBLISH_COUNTS_ENV
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
+import yaml
+
+from rlv_bringup.core import scenarios, timeseries
 
 EXIT_OK = 0
 CHECKED_COLUMNS = timeseries.FINITE_REQUIRED_END  # t .. torque: required finite
@@ -569,7 +569,8 @@ def build_parser():
                         help='proposed | steso | compared (default %(default)s)')
     parser.add_argument('--observer', default=None, help='override: seso | steso')
     parser.add_argument('--controller', default=None, help='override: proposed | compared')
-    parser.add_argument('--gains', default=None, help='paper | theory | conditions (default paper)')
+    parser.add_argument('--gains', default=None,
+                        help='paper | theory | conditions (default paper)')
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     parser.add_argument('--duration', type=float, default=None,
                         help='simulated time [s] (default %g)' % scenarios.DEFAULT_DURATION_S)

@@ -20,19 +20,18 @@ import os
 import sys
 import time
 
-import numpy as np
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-
-from rlv_bringup.core import timeseries as tsc
-from rlv_common import cdr
+import numpy as np
+from rlv_common import cdr, topics
 from rlv_common import conversions as conv
-from rlv_common import topics
 from rlv_common.core.timebase import NS_PER_S
 from rlv_common.lockstep import LOCKSTEP, Watchdog
-from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
-from rlv_common.node_main import ParameterValueError
+from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode
+from rlv_common.node_main import main as node_main
 from rlv_common.qos import DATA_QOS, LAGGING_QOS
+
+from rlv_bringup.core import timeseries as tsc
 
 # topic -> the three STANDARD_COLUMNS its vector fills.
 VECTOR_COLUMNS = {

@@ -22,7 +22,6 @@ import time
 from geometry_msgs.msg import Vector3Stamped
 import rclpy
 from rclpy.executors import ExternalShutdownException
-
 from rlv_common import cdr
 from rlv_common.core.timebase import NS_PER_S
 from rlv_common.node_main import GraphNode, spin_nodes

@@ -28,6 +28,7 @@ import signal
 import sys
 import time
 
+from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -36,7 +37,6 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
-from rcl_interfaces.msg import ParameterDescriptor
 
 from rlv_common.core.timebase import dt_to_ns
 from rlv_common.lockstep import LOCKSTEP, MODES

@@ -26,7 +26,6 @@ from rlv_common import conversions as conv
 from rlv_common.core.timebase import NS_PER_S
 from rlv_common.lockstep import LOCKSTEP, LockstepFault, StepSynchronizer, Watchdog
 from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode
-from rlv_common.node_main import ParameterValueError
 from rlv_common.qos import DATA_QOS
 
 

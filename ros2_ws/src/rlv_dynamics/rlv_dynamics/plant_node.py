@@ -18,20 +18,18 @@ import json
 import os
 import time
 
-import numpy as np
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from rosgraph_msgs.msg import Clock
-
-from rlv_common import cdr
+import numpy as np
+from rlv_common import cdr, topics
 from rlv_common import conversions as conv
-from rlv_common import topics
 from rlv_common.core import stepping
 from rlv_common.lockstep import check_mode, LOCKSTEP, Watchdog
-from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
-from rlv_common.node_main import ParameterValueError
+from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, ParameterValueError
+from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.qos import CLOCK_QOS, DATA_QOS, MAX_LEAD_STEPS
+from rosgraph_msgs.msg import Clock
 
 # Inputs the pipeline needs before step 0 can complete (a publisher each).
 PIPELINE_TOPICS = (topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE,
