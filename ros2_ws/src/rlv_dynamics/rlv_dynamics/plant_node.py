@@ -4,8 +4,12 @@ Lockstep (default, docs/node-graph.md): the plant owns simulated time. It publis
 ``/clock`` and the state of step k (stamped t_k = k dt), waits for the torque stamped t_k,
 publishes the truth lumped terms of step k, integrates to k+1 (RK4, torque held) and
 publishes the next state. It starts only when every expected node is in the graph and every
-input of the pipeline has a publisher (``startup_timeout``), and it ends the run with an error
-naming the missing topic when no torque came for ``stall_timeout`` seconds of wall time.
+input of the pipeline has a publisher (and, when recorded, the launcher's start gate exists:
+the recorder has matched every publisher), within ``startup_timeout``, and it ends the run
+with an error naming the missing topic when no torque came for ``stall_timeout`` seconds of
+wall time. It holds the state of step k back while a flow-controlled reader (the monitor,
+the recorder) is more than its window behind. The step index, hold-back and release, and the
+real-time statistics are `rlv_common.core.stepping` (no ROS); this node wires them to topics.
 
 Real time: the plant steps on a 100 Hz wall-clock timer with a zero-order hold of the latest
 torque, measures the state-to-torque latency of every step and records every step whose
