@@ -14,12 +14,18 @@ from mcap_ros2.decoder import DecoderFactory
 from nav_msgs.msg import Odometry
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
+from rlv_recorder import bag_info
+from rlv_recorder.core import (
+    bag_reader,
+    bag_writer,
+    msg_definitions,
+    qos_yaml,
+    replay_plan,
+    stamps,
+)
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 from rosgraph_msgs.msg import Clock
-from rlv_recorder import bag_info
-from rlv_recorder.core import bag_reader, bag_writer, msg_definitions, qos_yaml, replay_plan
-from rlv_recorder.core import stamps
 import yaml
 
 DT_NS = 10_000_000
@@ -162,18 +168,29 @@ def test_type_hash_matches_rosbags_rihs01():
 def test_full_definition_lists_every_dependency_once():
     text = msg_definitions.full_definition('nav_msgs/msg/Odometry')
     deps = [line[5:] for line in text.splitlines() if line.startswith('MSG: ')]
+    # Named as the fields name them (``std_msgs/Header header``), as rosbag2 writes them.
     assert sorted(deps) == sorted({
-        'std_msgs/msg/Header', 'builtin_interfaces/msg/Time',
-        'geometry_msgs/msg/PoseWithCovariance', 'geometry_msgs/msg/Pose',
-        'geometry_msgs/msg/Point', 'geometry_msgs/msg/Quaternion',
-        'geometry_msgs/msg/TwistWithCovariance', 'geometry_msgs/msg/Twist',
-        'geometry_msgs/msg/Vector3'})
+        'std_msgs/Header', 'builtin_interfaces/Time',
+        'geometry_msgs/PoseWithCovariance', 'geometry_msgs/Pose',
+        'geometry_msgs/Point', 'geometry_msgs/Quaternion',
+        'geometry_msgs/TwistWithCovariance', 'geometry_msgs/Twist',
+        'geometry_msgs/Vector3'})
+    assert 'std_msgs/Header header' in text.splitlines()
     assert text.count('=' * 80 + '\nMSG: ') == len(deps)
     with pytest.raises(msg_definitions.MessageDefinitionError, match='NoSuchType'):
         msg_definitions.full_definition('geometry_msgs/msg/NoSuchType')
     assert msg_definitions.first_field_is_time('rosgraph_msgs/msg/Clock')
     assert msg_definitions.first_field_is_time(VECTOR)
     assert not msg_definitions.first_field_is_time('geometry_msgs/msg/Vector3')
+
+
+def test_normalise_definition_rewrites_only_the_long_dependency_lines():
+    text = msg_definitions.full_definition('nav_msgs/msg/Odometry')
+    long_form = text.replace('MSG: std_msgs/Header', 'MSG: std_msgs/msg/Header').replace(
+        'MSG: geometry_msgs/Pose\n', 'MSG: geometry_msgs/msg/Pose\n')
+    assert long_form != text
+    assert msg_definitions.normalise_definition(long_form) == text
+    assert msg_definitions.normalise_definition(text) == text
 
 
 def test_leading_stamp_reads_header_and_clock():
@@ -226,7 +243,10 @@ def test_truncated_bag_is_recovered_up_to_the_last_complete_chunk(tmp_path):
     full = bag_reader.BagReader(bag)
     assert full.status == 'complete' and full.message_count == 3000
     cut = truncated_copy(bag, tmp_path, 0.6)
-    reader = bag_reader.BagReader(cut)
+    with pytest.raises(bag_reader.DamagedBagError, match='cut_0.mcap is damaged: chunk .*'
+                       'truncated'):
+        bag_reader.BagReader(cut)
+    reader = bag_reader.BagReader(cut, skip_damaged=True)
     assert reader.status == 'recovered'
     assert reader.recovery['file_bytes'] > reader.recovery['readable_bytes'] > 0
     # Whole chunks only: every topic recovered the same prefix of steps, losing < 1 s.
@@ -258,9 +278,11 @@ def test_repair_makes_a_truncated_bag_complete_for_rosbags(tmp_path, capsys):
     bag = tmp_path / 'run'
     write_bag(bag, 600).close()
     cut = truncated_copy(bag, tmp_path, 0.5)
-    recovered = bag_reader.BagReader(cut).message_count
-    assert bag_info.main([str(cut)]) == 1
-    assert 'TRUNCATED' in capsys.readouterr().out
+    recovered = bag_reader.BagReader(cut, skip_damaged=True).message_count
+    assert bag_info.main([str(cut)]) == 2
+    assert 'truncated' in capsys.readouterr().err
+    assert bag_info.main([str(cut), '--skip-damaged']) == 1
+    assert 'DAMAGED' in capsys.readouterr().out
     assert bag_info.main([str(cut), '--repair']) == 0
     assert (cut / 'cut_0.mcap.truncated').is_file()
     with RosbagsReader(cut) as reader:
@@ -346,15 +368,17 @@ def test_replay_plan_rules(tmp_path):
     assert replay_plan.due_offset_ns(3_000_000_000, 1_000_000_000, 0) == 0
 
 
-def test_removing_the_summary_still_reads(tmp_path, complete_bag):
-    """A file whose footer is damaged (bytes flipped) falls back to the linear read."""
+def test_damaged_footer_is_named_and_the_data_still_reads(tmp_path, complete_bag):
+    """A file whose footer is damaged (bytes flipped): every message is in intact chunks."""
     damaged = tmp_path / 'damaged'
     shutil.copytree(complete_bag, damaged)
     mcap = damaged / 'run_0.mcap'
     data = bytearray(mcap.read_bytes())
     data[-28:-20] = b'\x07' * 8  # summary_start: far beyond the end of the file
     mcap.write_bytes(bytes(data))
-    reader = bag_reader.BagReader(damaged)
+    with pytest.raises(bag_reader.DamagedBagError, match='run_0.mcap is damaged'):
+        bag_reader.BagReader(damaged)
+    reader = bag_reader.BagReader(damaged, skip_damaged=True)
     assert reader.status == 'recovered'
     assert reader.message_count == 750
 
@@ -363,6 +387,7 @@ def test_disk_full_mid_run_stops_writing_with_a_clear_error(tmp_path):
     """ENOSPC while recording: the writer thread keeps running (no crash), stops writing,
     keeps the complete chunks readable and reports the cause (recorder exit status 3)."""
     import errno
+
     from rlv_recorder.recorder_node import WriterThread
 
     class FullDisk(bag_writer.BagWriter):
@@ -385,6 +410,8 @@ def test_disk_full_mid_run_stops_writing_with_a_clear_error(tmp_path):
     assert not thread.is_alive()
     assert 'No space left on device' in thread.error
     assert thread.written['/rlv/state/attitude'] == 120
-    reader = bag_reader.BagReader(tmp_path / 'run')
+    with pytest.raises(bag_reader.DamagedBagError, match='without summary and footer'):
+        bag_reader.BagReader(tmp_path / 'run')
+    reader = bag_reader.BagReader(tmp_path / 'run', skip_damaged=True)
     assert reader.status == 'recovered'
     assert reader.message_count == 100  # the complete chunks (0.5 s each) before the error
