@@ -13,6 +13,7 @@ import sys
 import tempfile
 
 import pytest
+from rlv_common.processes import clean_orphan_shm
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FASTDDS_PROFILE = os.path.join(REPO_ROOT, 'config', 'fastdds_loopback.xml')
@@ -111,8 +112,9 @@ os.environ['ROS_DOMAIN_ID'] = str(_SESSION_DOMAIN)
 
 
 def pytest_unconfigure(config):
-    """Give the session's domain back and remove its lock file."""
+    """Give the session's domain back, remove its lock file and orphaned Fast DDS files."""
     release_domain(_SESSION_LOCK)
+    clean_orphan_shm()
 
 
 @pytest.fixture

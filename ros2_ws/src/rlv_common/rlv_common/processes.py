@@ -7,7 +7,11 @@ SIGTERM, then SIGKILL, each after a grace period (an idle SingleThreadedExecutor
 occasionally ignores SIGINT, design notes sec. 7). After a SIGKILL, Fast DDS leaves shared-
 memory files in /dev/shm; `clean_zombie_shm` removes only those whose owner is provably dead
 (their lock file is not held, the test ``fastdds shm clean`` uses) and that did not exist
-before our children were started.
+before our children were started, and then `clean_orphan_shm`: Fast DDS never removes the
+named semaphore of a shared-memory port (``sem.fastrtps_port<N>_mutex``) and leaves a port's
+segment behind when its last user dies, so every such file that no live process maps or
+holds open, whose lock (if any) nobody holds and that has not changed for
+`ORPHAN_MIN_AGE_S`, is removed.
 """
 import fcntl
 import os
@@ -18,6 +22,10 @@ import time
 
 SHM_DIR = '/dev/shm'
 _SHM_LOCK_RE = re.compile(r'^fastrtps_(port\d{1,5}|[0-9a-z]{16})_(el|sl)$')
+_SHM_FILE_RE = re.compile(
+    r'^(?:sem\.)?fastrtps_(?P<base>port\d{1,5}|[0-9a-z]{16})(?:_el|_sl|_mutex)?$')
+# A file younger than this may be in the middle of being created by a starting participant.
+ORPHAN_MIN_AGE_S = 30.0
 
 DEFAULT_GRACE = (2.0, 1.5, 1.0)  # s after SIGINT, after SIGTERM, after SIGKILL
 
@@ -167,6 +175,64 @@ def clean_zombie_shm(before, shm_dir=SHM_DIR):
         for name in [base, *sibling_locks, f'sem.{base}_mutex']:
             try:
                 os.unlink(os.path.join(shm_dir, name))
+                removed.append(name)
+            except FileNotFoundError:
+                pass
+    return removed + clean_orphan_shm(shm_dir)
+
+
+def shm_files_in_use(shm_dir=SHM_DIR, proc_dir='/proc'):
+    """Paths under ``shm_dir`` that a live process maps or holds open."""
+    prefix = shm_dir.rstrip('/') + '/'
+    used = set()
+    for pid in os.listdir(proc_dir):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f'{proc_dir}/{pid}/maps', encoding='utf-8', errors='replace') as maps:
+                for line in maps:
+                    start = line.find(prefix)
+                    if start >= 0:
+                        used.add(line[start:].rstrip('\n').removesuffix(' (deleted)'))
+            for fd in os.listdir(f'{proc_dir}/{pid}/fd'):
+                target = os.readlink(f'{proc_dir}/{pid}/fd/{fd}')
+                if target.startswith(prefix):
+                    used.add(target)
+        except OSError:
+            continue
+    return used
+
+
+def clean_orphan_shm(shm_dir=SHM_DIR, min_age_s=ORPHAN_MIN_AGE_S):
+    """Remove Fast DDS shared-memory files that nothing uses any more; returns their names.
+
+    A file of a port or segment ``base`` (the segment, its ``_el``/``_sl`` locks, its
+    ``sem.<..>_mutex``) is removed only when no file of that ``base`` is mapped or open in
+    any process, no lock of it is held, and none changed in the last ``min_age_s`` seconds.
+    """
+    families = {}
+    for name in shm_snapshot(shm_dir):
+        match = _SHM_FILE_RE.match(name)
+        if match:
+            families.setdefault(match.group('base'), []).append(name)
+    if not families:
+        return []
+    in_use = shm_files_in_use(shm_dir)
+    now = time.time()
+    removed = []
+    for base, names in sorted(families.items()):
+        paths = [os.path.join(shm_dir, name) for name in names]
+        try:
+            youngest = max(os.stat(path).st_mtime for path in paths)
+        except OSError:
+            continue
+        if now - youngest < min_age_s or any(path in in_use for path in paths):
+            continue
+        if any(_lock_is_held(path) for path in paths if path.endswith(('_el', '_sl'))):
+            continue
+        for name, path in zip(names, paths):
+            try:
+                os.unlink(path)
                 removed.append(name)
             except FileNotFoundError:
                 pass
