@@ -25,7 +25,7 @@ _SHM_LOCK_RE = re.compile(r'^fastrtps_(port\d{1,5}|[0-9a-z]{16})_(el|sl)$')
 _SHM_FILE_RE = re.compile(
     r'^(?:sem\.)?fastrtps_(?P<base>port\d{1,5}|[0-9a-z]{16})(?:_el|_sl|_mutex)?$')
 # A file younger than this may be in the middle of being created by a starting participant.
-ORPHAN_MIN_AGE_S = 30.0
+ORPHAN_MIN_AGE_S = 5.0
 
 DEFAULT_GRACE = (2.0, 1.5, 1.0)  # s after SIGINT, after SIGTERM, after SIGKILL
 
@@ -203,6 +203,12 @@ def shm_files_in_use(shm_dir=SHM_DIR, proc_dir='/proc'):
     return used
 
 
+def shm_family(name):
+    """The port or segment a Fast DDS shared-memory file belongs to (``port7008``), or None."""
+    match = _SHM_FILE_RE.match(name)
+    return match.group('base') if match else None
+
+
 def clean_orphan_shm(shm_dir=SHM_DIR, min_age_s=ORPHAN_MIN_AGE_S):
     """Remove Fast DDS shared-memory files that nothing uses any more; returns their names.
 
@@ -212,9 +218,8 @@ def clean_orphan_shm(shm_dir=SHM_DIR, min_age_s=ORPHAN_MIN_AGE_S):
     """
     families = {}
     for name in shm_snapshot(shm_dir):
-        match = _SHM_FILE_RE.match(name)
-        if match:
-            families.setdefault(match.group('base'), []).append(name)
+        if shm_family(name):
+            families.setdefault(shm_family(name), []).append(name)
     if not families:
         return []
     in_use = shm_files_in_use(shm_dir)
