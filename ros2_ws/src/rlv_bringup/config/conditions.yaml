@@ -6,8 +6,8 @@
 #   SESO (both loops): E11a = 6 (Table 1 needs a > 5.08 for beta_1 = 4, beta_2 = 18),
 #     E11b = beta_2 / epsilon = 13.5 with epsilon = (a^2 - beta_1^2 - 4)/(2a) = 4/3 (eq. 10);
 #   outer controller: k3 = 10, k4 = 51; inner controller: k3 = 10, k4 = 168 (k, k1, k2 of
-#     Table 3 kept; k3 raised until eq. (32) has a k4 bound, k4 just above it with P, Q of
-#     (31) and Xi of (34) positive definite).
+#     Table 3 kept; k4 the first integer above 1.05 times its eq. (32) bound, 48.4 and
+#     159.8, with P, Q of (31) and Xi of (34) positive definite).
 # Every other value is identical to paper.yaml. ONE file for the in-process reference loop
 # (scripts/run_reference.sh --gains conditions) and the node graph. SI units and radians
 # unless a key says _deg.
@@ -108,7 +108,7 @@ inner_controller:
     k1: 5.0                       # k_omega1
     k2: 4.5                       # k_omega2
     k3: 10.0                      # k_omega3 (eq. 32; Table 3: 0.2)
-    k4: 168.0                     # k_omega4 (eq. 32 and P, Q > 0; Table 3: 0.2)
+    k4: 168.0                     # k_omega4 (eq. 32: > 159.8; Table 3: 0.2)
     gamma: 0.5                    # gamma_omega: 0 < gamma < 1 as eq. (39) requires
     epsilon: 1.0e-3               # rad/s, boundary layer of sat (not given by the paper)
     inertia: [56241.0, 1.0e+6, 985392.0]         # kg m^2, J0 (paper)
