@@ -6,8 +6,9 @@ process's socket inodes (``/proc/<pid>/fd`` -> ``socket:[inode]``) are looked up
 ``/proc/<pid>/net/{udp,udp6,tcp,tcp6}`` and the local address of each must be loopback.
 The test's own process (an rclpy node created here, as the in-process tests do) is checked
 the same way. Every graph process must also map a Fast DDS shared-memory segment (the
-profile keeps the SHM transport, the fast path of the lockstep graph). The sampling stops when the flight ends; the test fails if it never saw the
-sockets of at least the seven graph nodes, so that it cannot pass by seeing nothing.
+profile keeps the SHM transport, the fast path of the lockstep graph). The sampling stops
+when the flight ends; the test fails if it never saw the sockets of at least the seven graph
+nodes, so that it cannot pass by seeing nothing.
 """
 import ipaddress
 import os

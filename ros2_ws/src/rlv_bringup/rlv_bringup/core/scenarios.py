@@ -148,7 +148,7 @@ def _maybe_float(value):
 
 
 def node_declarations():
-    """``{node_name: {key: default}}``: every key each node's core reads, declared by its package."""
+    """``{node_name: {key: default}}``: every key a node's core reads, from its package."""
     return {
         'rlv_plant': plant_mod.PARAMETER_DEFAULTS,
         'rlv_guidance': guidance_mod.PARAMETER_DEFAULTS,
