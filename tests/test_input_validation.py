@@ -16,11 +16,10 @@ import pathlib
 import subprocess
 
 import pytest
-import yaml
-
 from rlv_bringup.core import scenarios
 from rlv_common.core import params as params_mod
 from ros_helpers import node_argv, ProcessGroup
+import yaml
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 SCRIPTS = REPO / 'scripts'

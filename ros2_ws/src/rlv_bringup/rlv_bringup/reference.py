@@ -17,8 +17,7 @@ import os
 import sys
 import time
 
-from rlv_bringup.core import closed_loop
-from rlv_bringup.core import scenarios
+from rlv_bringup.core import closed_loop, scenarios
 from rlv_bringup.core import summary as summary_mod
 
 EXIT_OK = 0

@@ -11,7 +11,12 @@ import json
 import sys
 
 from rlv_controller.core.gain_check import (
-    all_passed, check_param_file, format_table, GainCheckError, ParamFileError)
+    all_passed,
+    check_param_file,
+    format_table,
+    GainCheckError,
+    ParamFileError,
+)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -36,7 +36,6 @@ import math
 import os
 import sys
 
-from rlv_bringup.core.closed_loop import make_observer
 from rlv_common.core import params as params_mod
 from rlv_controller.core import parameters as controller_parameters
 from rlv_controller.core import super_twisting
@@ -44,6 +43,8 @@ from rlv_dynamics.core import plant_config
 from rlv_dynamics.core import vehicle as vehicle_mod
 from rlv_guidance.core import guidance as guidance_mod
 from rlv_observer.core import parameters as observer_parameters
+
+from rlv_bringup.core.closed_loop import make_observer
 
 PACKAGE = 'rlv_bringup'
 OBSERVERS = ('seso', 'steso')

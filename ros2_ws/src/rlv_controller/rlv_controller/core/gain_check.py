@@ -25,9 +25,14 @@ from dataclasses import asdict, dataclass
 import math
 
 import numpy as np
-
-from rlv_common.core.params import (check_known_keys, GRAPH_KEYS, ParamFileError,
-                                    QOS_OVERRIDES_PREFIX, read_param_blocks, require_number)
+from rlv_common.core.params import (
+    check_known_keys,
+    GRAPH_KEYS,
+    ParamFileError,
+    QOS_OVERRIDES_PREFIX,
+    read_param_blocks,
+    require_number,
+)
 from rlv_observer.core import parameters as observer_parameters
 from rlv_observer.core.seso import SESOGains
 from rlv_observer.core.steso import STESOGains
