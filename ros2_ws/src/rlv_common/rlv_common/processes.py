@@ -24,8 +24,10 @@ SHM_DIR = '/dev/shm'
 _SHM_LOCK_RE = re.compile(r'^fastrtps_(port\d{1,5}|[0-9a-z]{16})_(el|sl)$')
 _SHM_FILE_RE = re.compile(
     r'^(?:sem\.)?fastrtps_(?P<base>port\d{1,5}|[0-9a-z]{16})(?:_el|_sl|_mutex)?$')
-# A file younger than this may be in the middle of being created by a starting participant.
-ORPHAN_MIN_AGE_S = 5.0
+# A file younger than this may be in the middle of being set up by a starting participant
+# (created, not yet mapped or locked); a file is open from the moment it is created, so a
+# short guard is enough.
+ORPHAN_MIN_AGE_S = 1.0
 
 DEFAULT_GRACE = (2.0, 1.5, 1.0)  # s after SIGINT, after SIGTERM, after SIGKILL
 
