@@ -9,7 +9,9 @@ expects (docs/recording.md):
   holding the full definition (`msg_definitions.full_definition`); one channel per topic,
   message encoding ``cdr``, channel metadata ``offered_qos_profiles`` (rosbag2 YAML, see
   `qos_yaml`) and ``topic_type_hash``; zstd chunks with message indexes; a summary with
-  statistics, chunk indexes and a ``rosbag2`` metadata record; a footer.
+  statistics, chunk indexes and a ``rosbag2`` metadata record; a footer. CRCs: every chunk,
+  the summary and the whole data section (``DataEnd.data_section_crc``), so that a reader
+  can check a file in one pass (`mcap_check`).
 - ``DIR/metadata.yaml``: ``rosbag2_bagfile_information`` version 8, written on `close`.
 
 Crash safety: a chunk is closed and flushed to the OS as soon as it holds ``chunk_bytes`` of
@@ -124,7 +126,8 @@ class BagWriter:
         # each followed by a flush of the stream.
         self._writer = Writer(self._stream, chunk_size=4 * self._chunk_bytes + 2**20,
                               compression=kinds[compression], index_types=IndexType.ALL,
-                              use_chunking=True, use_statistics=True, use_summary_offsets=True)
+                              use_chunking=True, use_statistics=True, use_summary_offsets=True,
+                              enable_data_crcs=True)
         self._writer.start(profile='ros2', library=LIBRARY)
         self._stream.flush()
         self._topics = {}
@@ -167,6 +170,16 @@ class BagWriter:
     def has_topic(self, name):
         """True once ``name`` has been registered."""
         return name in self._topics
+
+    def fill_offered_qos(self, name, qos_profiles):
+        """Set a topic's ``offered_qos_profiles`` if it is still empty (known only later).
+
+        Goes into ``metadata.yaml`` and the MCAP's rosbag2 metadata record written at close;
+        the channel record keeps what was known when the topic was registered.
+        """
+        topic = self._topics.get(name)
+        if topic is not None and qos_profiles and not qos_yaml.parse_profiles(topic.qos_yaml):
+            topic.qos_yaml = qos_yaml.dump_profiles(qos_profiles)
 
     @property
     def counts(self):
