@@ -5,12 +5,12 @@ child and anything it started, and the launcher's own terminal SIGINT does not r
 children before the launcher decides to stop them. `stop_all` escalates: SIGINT, then
 SIGTERM, then SIGKILL, each after a grace period (an idle SingleThreadedExecutor node
 occasionally ignores SIGINT, measured on Jazzy with Fast DDS). After a SIGKILL, Fast DDS
-leaves shared-memory files in /dev/shm; `clean_zombie_shm` removes only those whose owner is provably dead
-(their lock file is not held, the test ``fastdds shm clean`` uses) and that did not exist
-before our children were started, and then `clean_orphan_shm`: Fast DDS never removes the
-named semaphore of a shared-memory port (``sem.fastrtps_port<N>_mutex``) and leaves a port's
-segment behind when its last user dies, so every such file that no live process maps or
-holds open, whose lock (if any) nobody holds and that has not changed for
+leaves shared-memory files in /dev/shm; `clean_zombie_shm` removes only those whose owner
+is provably dead (their lock file is not held, the test ``fastdds shm clean`` uses) and
+that did not exist before our children were started, and then `clean_orphan_shm`: Fast DDS
+never removes the named semaphore of a shared-memory port (``sem.fastrtps_port<N>_mutex``)
+and leaves a port's segment behind when its last user dies, so every such file that no live
+process maps or holds open, whose lock (if any) nobody holds and that has not changed for
 `ORPHAN_MIN_AGE_S`, is removed.
 """
 import fcntl
