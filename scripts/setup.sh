@@ -87,7 +87,7 @@ if ! npm_fresh; then
     || { echo "setup: error: npm ci in $foxglove_dir failed" >&2; exit 1; }
   echo "$npm_hash" > "$stamp_dir/npm-foxglove"
 fi
-AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder, rlv_analysis" \
+AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder, rlv_analysis, rlv_campaign" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }
 # Stamp the hashes taken BEFORE the install: a file edited meanwhile makes the next run reinstall.
 for p in "${stale[@]}"; do echo "${new_hash[$(basename "$p")]}" > "$stamp_dir/pkg-$(basename "$p")"; done

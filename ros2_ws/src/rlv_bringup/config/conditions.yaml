@@ -6,8 +6,8 @@
 #   SESO (both loops): E11a = 6 (Table 1 needs a > 5.08 for beta_1 = 4, beta_2 = 18),
 #     E11b = beta_2 / epsilon = 13.5 with epsilon = (a^2 - beta_1^2 - 4)/(2a) = 4/3 (eq. 10);
 #   outer controller: k3 = 10, k4 = 51; inner controller: k3 = 10, k4 = 168 (k, k1, k2 of
-#     Table 3 kept; k3 raised until eq. (32) has a k4 bound, k4 just above it with P, Q of
-#     (31) and Xi of (34) positive definite).
+#     Table 3 kept; k4 the first integer above 1.05 times its eq. (32) bound, 48.4 and
+#     159.8, with P, Q of (31) and Xi of (34) positive definite).
 # Every other value is identical to paper.yaml. ONE file for the in-process reference loop
 # (scripts/run_reference.sh --gains conditions) and the node graph. SI units and radians
 # unless a key says _deg.
@@ -24,7 +24,7 @@ rlv_plant:
     initial:
       attitude_deg: [51.2452, -2.0498, 180.0]    # alpha, beta, Euler roll (paper, Sec. V)
       angular_velocity_deg_s: [0.0, 0.0, 0.0]    # paper, Sec. V
-      altitude: 70000.0           # m (design notes sec. 1: Mach 20 at 70 km)
+      altitude: 70000.0           # m (Mach 20 at 70 km; Mach 3 near 500 s, docs/plant.md)
       speed: 5941.0               # m/s
       flight_path_angle_deg: -0.5
     disturbance:
@@ -36,7 +36,7 @@ rlv_plant:
 
 rlv_guidance:
   ros__parameters:                # rlv_guidance defaults, written out (docs/guidance.md)
-    alpha_schedule:               # alpha_d(Mach), piecewise linear (design notes sec. 1)
+    alpha_schedule:               # alpha_d(Mach), piecewise linear (docs/guidance.md)
       mach: [3.0, 6.0, 10.0, 20.0]
       alpha_deg: [20.0, 30.0, 45.0, 51.2452]
     beta_deg: 0.0                 # beta_d
@@ -108,7 +108,7 @@ inner_controller:
     k1: 5.0                       # k_omega1
     k2: 4.5                       # k_omega2
     k3: 10.0                      # k_omega3 (eq. 32; Table 3: 0.2)
-    k4: 168.0                     # k_omega4 (eq. 32 and P, Q > 0; Table 3: 0.2)
+    k4: 168.0                     # k_omega4 (eq. 32: > 159.8; Table 3: 0.2)
     gamma: 0.5                    # gamma_omega: 0 < gamma < 1 as eq. (39) requires
     epsilon: 1.0e-3               # rad/s, boundary layer of sat (not given by the paper)
     inertia: [56241.0, 1.0e+6, 985392.0]         # kg m^2, J0 (paper)

@@ -30,7 +30,8 @@ every ``--stall-timeout``), end (every node exits within `END_GRACE` of the end 
 flight), and each process's exit (SIGINT -> SIGTERM -> SIGKILL). Past a bound the launcher
 names the node, stops it, writes the summary with the cause and exits 1.
 
-SIGINT / SIGTERM stop every process within 5 s and leave none behind; the summary then has
+SIGINT / SIGTERM stop every node within 5 s, then the recorder (it closes its bag), and
+leave no process behind; the summary then has
 status ``interrupted`` and the simulated time reached, and ``recorder_stats.json`` of the bag
 says the same. A node that dies or reports a fault ends the run with its message (naming the
 missing topic) and exit code 1.
@@ -53,12 +54,12 @@ import threading
 import time
 
 import numpy as np
-import yaml
-
-from rlv_bringup.core import scenarios, timeseries
 from rlv_common import topics
 from rlv_common.node_main import PUBLISH_COUNTS_ENV
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
+import yaml
+
+from rlv_bringup.core import scenarios, timeseries
 
 EXIT_OK = 0
 CHECKED_COLUMNS = timeseries.FINITE_REQUIRED_END  # t .. torque: required finite
@@ -568,7 +569,8 @@ def build_parser():
                         help='proposed | steso | compared (default %(default)s)')
     parser.add_argument('--observer', default=None, help='override: seso | steso')
     parser.add_argument('--controller', default=None, help='override: proposed | compared')
-    parser.add_argument('--gains', default=None, help='paper | theory | conditions (default paper)')
+    parser.add_argument('--gains', default=None,
+                        help='paper | theory | conditions (default paper)')
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     parser.add_argument('--duration', type=float, default=None,
                         help='simulated time [s] (default %g)' % scenarios.DEFAULT_DURATION_S)
