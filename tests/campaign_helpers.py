@@ -6,6 +6,9 @@ import subprocess
 import sys
 import time
 
+from distributed import Client
+import pyarrow.parquet as pq
+from rlv_campaign import results
 import yaml
 
 REPO_ROOT_CAMPAIGN = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -44,13 +47,11 @@ def run_cli(*args, timeout=TIMEOUT_S):
 
 def read_rows(out_dir):
     """results.parquet as a list of dicts."""
-    import pyarrow.parquet as pq
     return pq.read_table(os.path.join(out_dir, 'results.parquet')).to_pylist()
 
 
 def comparable(rows):
     """Rows without the columns that differ between identical flights (wall clock, worker)."""
-    from rlv_campaign import results
     return [{k: v for k, v in row.items() if k not in results.NONDETERMINISTIC_COLUMNS}
             for row in rows]
 
@@ -67,7 +68,6 @@ def wait_for(predicate, timeout, period=0.05):
 
 def count_records(out_dir):
     """Number of finished (run, scenario) records on disk."""
-    from rlv_campaign import results
     return len(results.completed_keys(str(out_dir)))
 
 
@@ -106,13 +106,11 @@ class DaskCluster:
 
     def worker_addresses(self):
         """Addresses of the workers the scheduler knows."""
-        from distributed import Client
         with Client(self.address, timeout='30s') as client:
             return sorted(client.scheduler_info()['workers'])
 
     def wait_for_workers(self, count, timeout=180):
         """Block until ``count`` workers are registered."""
-        from distributed import Client
         with Client(self.address, timeout='30s') as client:
             client.wait_for_workers(count, timeout=timeout)
 

@@ -13,7 +13,7 @@ import os
 from campaign_helpers import REPO_ROOT_CAMPAIGN
 import numpy as np
 import pytest
-from rlv_campaign import cases, flight, spec
+from rlv_campaign import cases, flight, runner, spec
 
 DURATION_S = 3.0      # long enough for the torque limit to matter (saturation starts < 1 s)
 SCENARIO = 'proposed'
@@ -57,7 +57,6 @@ def test_every_shipped_dispersion_changes_the_flight(campaign, nominal):
 
 
 def _record(campaign, values, dispersions, duration):
-    from rlv_campaign import runner
     document = cases.apply_dispersions(campaign.base_document, dispersions, values)
     return runner.fly_task(0, SCENARIO, 1, values, document, duration, 0.01, 1.0,
                            'cases/case_00000.yaml')

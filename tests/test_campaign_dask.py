@@ -31,7 +31,7 @@ from campaign_helpers import (
 )
 import numpy as np
 import pytest
-from rlv_campaign import results
+from rlv_campaign import report, results
 
 RUNS, DURATION_S, SEED = 3, 2.0, 11
 SCENARIOS = ('proposed', 'steso', 'compared')
@@ -219,11 +219,10 @@ def test_report_fills_the_generated_section_of_a_docs_page(flown, tmp_path):
     with open(source, encoding='utf-8') as stream:
         text = stream.read()
     docs.write_text(text)
-    from rlv_campaign import report
     assert report.main([str(out), '--docs', str(docs)]) == 0
-    report = (out / 'report.md').read_text()
-    assert '| metric | scenario | mean | std | P50 | P95 | P99 | max |' in report
-    assert 'bootstrap 95 % CI' in report
+    markdown = (out / 'report.md').read_text()
+    assert '| metric | scenario | mean | std | P50 | P95 | P99 | max |' in markdown
+    assert 'bootstrap 95 % CI' in markdown
     filled = docs.read_text()
     head = text.split('<!-- BEGIN campaign results')[0]
     assert filled.startswith(head) and filled.rstrip().endswith('<!-- END campaign results -->')

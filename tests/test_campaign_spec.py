@@ -5,7 +5,9 @@ before a case or a flight exists. The draws are checked against independent sour
 per-run seed against numpy's own ``SeedSequence.spawn``, the truncated normal against
 ``scipy.stats.truncnorm`` (Kolmogorov-Smirnov), and the shipped campaign file parses.
 """
+import ast
 import os
+import pathlib
 
 from campaign_helpers import REPO_ROOT_CAMPAIGN, run_cli, write_campaign
 import numpy as np
@@ -146,8 +148,6 @@ def test_shipped_campaign_disperses_what_the_paper_campaign_needs():
 
 def test_campaign_package_never_imports_ros():
     """Campaigns run on plain Dask workers: no rclpy or message package anywhere."""
-    import ast
-    import pathlib
     package = pathlib.Path(REPO_ROOT_CAMPAIGN) / 'ros2_ws' / 'src' / 'rlv_campaign'
     offenders = []
     for path in sorted((package / 'rlv_campaign').rglob('*.py')):

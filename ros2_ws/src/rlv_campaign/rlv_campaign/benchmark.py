@@ -23,10 +23,16 @@ Benchmarks report; nothing here asserts a wall-clock figure.
 """
 import argparse
 import json
+import logging
 import os
 import statistics
 import sys
 import time
+
+from distributed import Client, LocalCluster, wait
+
+from rlv_campaign import cases, dispersions, flight
+from rlv_campaign import spec as spec_mod
 
 PROJECTED_FLIGHTS = 1000
 PROJECTED_DURATION_S = 500.0
@@ -34,13 +40,11 @@ ONE_STEP_S = 0.01
 
 
 def _document(spec, run):
-    from rlv_campaign import cases, dispersions
     _, values = dispersions.draw_run(spec, run)
     return cases.apply_dispersions(spec.base_document, spec.dispersions, values)
 
 
 def _median_fly(document, duration, repeats):
-    from rlv_campaign import flight
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
@@ -50,7 +54,6 @@ def _median_fly(document, duration, repeats):
 
 
 def _timed_batch(client, documents, duration):
-    from distributed import wait
     start = time.perf_counter()
     futures = [client.submit(_fly_status, doc, duration, pure=False) for doc in documents]
     wait(futures)
@@ -60,15 +63,11 @@ def _timed_batch(client, documents, duration):
 
 
 def _fly_status(document, duration):
-    from rlv_campaign import flight
     return flight.fly(document, 'proposed', duration).status
 
 
 def measure(spec, flights, duration, short_flights, max_workers, repeats=2):
     """All figures of the module docstring as a dict."""
-    import logging
-
-    from distributed import Client, LocalCluster
     documents = [_document(spec, run) for run in range(max(flights, short_flights))]
     out = {'flight_duration_s': duration, 'flights': flights, 'short_flights': short_flights,
            'load_average_start': os.getloadavg(), 'cpu_count': os.cpu_count()}
@@ -135,7 +134,6 @@ def print_report(figures, stream=sys.stdout):
 
 def main(argv=None):
     """Entry point; returns the exit status."""
-    from rlv_campaign import spec as spec_mod
     parser = argparse.ArgumentParser(prog='benchmark_campaign.sh', description=__doc__.split(
         '\n')[0])
     parser.add_argument('--campaign', default=os.path.join(

@@ -137,7 +137,9 @@ def main(argv=None):
         _error(f'campaign failed: {type(err).__name__}: {err}')
         return EXIT_FAILED
     if not args.no_report:
-        from rlv_campaign import report
+        # Lazy: the report imports matplotlib.pyplot (0.6 s), which --no-report and the
+        # input checks need not wait for.
+        from rlv_campaign import report  # noqa: PLC0415
         report.write_report(out_dir)
     counts = ', '.join(f'{k} {v}' for k, v in sorted(info['status_counts'].items()))
     print(f'campaign: {info["flights_total"]} rows ({counts}) in {info["wall_time_s"]:.1f} s '

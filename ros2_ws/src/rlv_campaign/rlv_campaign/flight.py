@@ -20,6 +20,9 @@ import tempfile
 import time
 
 import numpy as np
+from rlv_bringup.core import closed_loop, scenarios
+from rlv_bringup.core import summary as summary_mod
+from rlv_bringup.core import timeseries as tsc
 
 from rlv_campaign import cases
 
@@ -49,7 +52,6 @@ def _status(loop_status):
 
 def resolve_document(params_document, scenario, duration):
     """The `RunSpec` of a parameter document, through the CLI's own resolution."""
-    from rlv_bringup.core import scenarios
     with tempfile.TemporaryDirectory(prefix='rlv-case-') as directory:
         path = os.path.join(directory, 'case.yaml')
         with open(path, 'w', encoding='utf-8') as stream:
@@ -84,8 +86,6 @@ def fly(params_document, scenario, duration, keep_series=False, label=None):
     ValueError, OSError
         The document does not resolve into a run (bad parameters): nothing was flown.
     """
-    from rlv_bringup.core import closed_loop
-    from rlv_bringup.core import summary as summary_mod
     spec = resolve_document(params_document, scenario, duration)
     start = time.perf_counter()
     result = closed_loop.ClosedLoop(spec).run()
@@ -104,8 +104,6 @@ def envelope(series, dt, step):
 
     Bins cover [0, duration); a flight that stopped early has NaN in the bins after it.
     """
-    from rlv_bringup.core import summary as summary_mod
-    from rlv_bringup.core import timeseries as tsc
     error = np.abs(summary_mod.wrap_angle(series.columns_array(tsc.ATTITUDE_COLUMNS)
                                           - series.columns_array(tsc.COMMAND_COLUMNS)))
     per_bin = max(int(round(step / dt)), 1)

@@ -22,6 +22,10 @@ import os
 import shutil
 import sys
 
+import matplotlib.pyplot as plt
+import numpy as np
+import pyarrow.parquet as pq
+
 from rlv_campaign import results
 from rlv_campaign import statistics as stats
 
@@ -55,7 +59,6 @@ def _colour(scenario):
 
 def plot_envelope(envelope, scenarios, path):
     """Percentile bands of |attitude error| over time per axis (Fig. 6 style)."""
-    import matplotlib.pyplot as plt
     rows = envelope.to_pylist()
     figure, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for ax, axis in zip(axes, AXES):
@@ -84,8 +87,6 @@ def plot_envelope(envelope, scenarios, path):
 
 def plot_cdf(rows, scenarios, path):
     """Empirical CDF of the max |attitude error| per axis and scenario."""
-    import matplotlib.pyplot as plt
-    import numpy as np
     figure, axes = plt.subplots(1, 3, figsize=(12, 3.8))
     for ax, axis in zip(axes, AXES):
         metric = f'max_abs_attitude_error_deg.{axis}'
@@ -106,7 +107,6 @@ def plot_cdf(rows, scenarios, path):
 
 def plot_worst_vs_dispersions(rows, scenarios, keys, metric, path):
     """Scatter of the worst metric against each dispersed value."""
-    import matplotlib.pyplot as plt
     count = max(len(keys), 1)
     columns = min(4, count)
     lines = math.ceil(count / columns)
@@ -175,7 +175,6 @@ def report_body(out_dir, figure_prefix=''):
     paired = stats.paired_differences(table, scenarios,
                                       [m for m in PAIRED_METRICS if m in table.column_names])
     keys = [d['key'] for d in spec['dispersions']]
-    import pyarrow.parquet as pq
     envelope = pq.read_table(os.path.join(out_dir, results.ENVELOPE_FILE))
     plot_envelope(envelope, scenarios, os.path.join(out_dir, FIGURES[0]))
     plot_cdf(rows, scenarios, os.path.join(out_dir, FIGURES[1]))

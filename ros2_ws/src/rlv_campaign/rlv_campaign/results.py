@@ -28,8 +28,13 @@ import glob
 import json
 import math
 import os
+import warnings
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from rlv_campaign.flight import ENVELOPE_AXES
 
 ROWS_DIR = 'rows'
 RESULTS_FILE = 'results.parquet'
@@ -108,7 +113,6 @@ def table_row(record):
 
 
 def _column_type(values):
-    import pyarrow as pa
     present = [v for v in values if v is not None]
     if present and all(isinstance(v, bool) for v in present):
         return pa.bool_()
@@ -121,7 +125,6 @@ def _column_type(values):
 
 
 def _column_values(values, kind):
-    import pyarrow as pa
     if kind == pa.string():
         return [None if v is None else (v if isinstance(v, str) else json.dumps(v))
                 for v in values]
@@ -132,7 +135,6 @@ def _column_values(values, kind):
 
 def to_table(rows):
     """A pyarrow Table of flat rows; ``run`` int64, ``seed`` uint64, numbers float64."""
-    import pyarrow as pa
     columns = []
     for row in rows:
         for name in row:
@@ -154,7 +156,6 @@ def to_table(rows):
 
 def write_table(out_dir, records):
     """Write ``results.parquet`` from the records; returns the table."""
-    import pyarrow.parquet as pq
     table = to_table([table_row(record) for record in records])
     temporary = os.path.join(out_dir, RESULTS_FILE + '.tmp')
     pq.write_table(table, temporary)
@@ -164,15 +165,11 @@ def write_table(out_dir, records):
 
 def read_table(out_dir):
     """``results.parquet`` as a pyarrow Table."""
-    import pyarrow.parquet as pq
     return pq.read_table(os.path.join(out_dir, RESULTS_FILE))
 
 
 def envelope_table(records, scenarios, step):
     """Percentile envelope per scenario, bin and axis of the records' peak |error| [deg]."""
-    import pyarrow as pa
-
-    from rlv_campaign.flight import ENVELOPE_AXES
     columns = {'scenario': [], 't_s': [], 'axis': [], 'runs': []}
     for q in ENVELOPE_PERCENTILES:
         columns[f'p{q}'] = []
@@ -188,7 +185,6 @@ def envelope_table(records, scenarios, step):
             data[i, :len(series)] = series
         counts = np.sum(np.isfinite(data), axis=0)
         with np.errstate(all='ignore'):
-            import warnings
             with warnings.catch_warnings():
                 warnings.simplefilter('ignore', RuntimeWarning)
                 percentiles = {q: np.nanpercentile(data, q, axis=0)
@@ -216,7 +212,6 @@ def _nan_to_none(value):
 
 def write_envelope(out_dir, records, scenarios, step):
     """Write ``envelope.parquet``; returns the table."""
-    import pyarrow.parquet as pq
     table = envelope_table(records, scenarios, step)
     pq.write_table(table, os.path.join(out_dir, ENVELOPE_FILE))
     return table
@@ -244,8 +239,6 @@ def timeseries_path(out_dir, scenario, run):
 
 def write_timeseries(path, series):
     """A `TimeSeries` as a parquet table (one float64 column per series column)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
     os.makedirs(os.path.dirname(path), exist_ok=True)
     array = series.to_array()
     table = pa.table({name: array[:, j] for j, name in enumerate(series.columns)})

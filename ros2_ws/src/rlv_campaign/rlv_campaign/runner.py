@@ -17,17 +17,27 @@ interrupted campaign keeps every finished flight and ``--resume`` flies only the
 * Retention: after the flights, the K worst runs per scenario are flown again with their
   full time series kept (a flight is deterministic, so the re-flight is that run).
 """
+import importlib.metadata as metadata
+import json
+import logging
 import os
 import platform
 import signal
+import subprocess
 import sys
 import time
 import uuid
 
+from rlv_bringup.core import closed_loop
+import yaml
+
 from rlv_campaign import cases, results
 from rlv_campaign import dispersions as draws
 from rlv_campaign import flight as flight_mod
+from rlv_campaign import spec as spec_mod
 
+# `distributed` is imported where a cluster is used, not here: it takes 0.8 s to import, which
+# the CLI's input checks (exit 2 before anything starts) would otherwise wait for.
 PROGRESS_PERIOD_S = 2.0
 LOOPBACK = '127.0.0.1'
 
@@ -42,7 +52,7 @@ class CampaignInterrupted(Exception):
 
 def _worker_address():
     try:
-        from distributed import get_worker
+        from distributed import get_worker  # noqa: PLC0415 (0.8 s, see the top)
         return get_worker().address
     except (ImportError, ValueError):
         return f'local:{os.getpid()}'
@@ -90,9 +100,6 @@ def prepare_cases(spec, out_dir):
 
 def check_flyable(spec, prepared):
     """Resolve run 0's case for every scenario (bad parameters fail before any flight)."""
-    from rlv_bringup.core import closed_loop
-
-    from rlv_campaign import spec as spec_mod
     document = prepared[0][2]
     for scenario in spec.scenarios:
         try:
@@ -105,9 +112,7 @@ def check_flyable(spec, prepared):
 
 def connect(workers=None, scheduler=None):
     """A Dask client: to ``scheduler`` if given, else to a new loopback LocalCluster."""
-    import logging
-
-    from distributed import Client, LocalCluster
+    from distributed import Client, LocalCluster  # noqa: PLC0415 (0.8 s, see the top)
     if scheduler:
         return Client(scheduler, timeout='30s'), None
     workers = workers or os.cpu_count() or 1
@@ -187,7 +192,7 @@ def _submit_flights(client, spec, prepared, pending, dt):
 
 
 def _collect(futures, spec, prepared, out_dir, progress):
-    from distributed import as_completed
+    from distributed import as_completed  # noqa: PLC0415 (0.8 s, see the top)
     for future in as_completed(list(futures)):
         run, scenario = futures[future]
         if future.status == 'finished':
@@ -210,7 +215,7 @@ def _retain_worst(client, spec, out_dir, records, prepared):
                              prepared[run][3], pure=False): (run, scenario)
                for run, scenario in jobs}
     retained = []
-    from distributed import as_completed
+    from distributed import as_completed  # noqa: PLC0415 (0.8 s, see the top)
     for future in as_completed(list(futures)):
         run, scenario = futures[future]
         if future.status != 'finished':
@@ -231,7 +236,6 @@ def _fly_series(document, scenario, duration, case_file):
 
 def _previous_wall(out_dir):
     """Wall time of the earlier sessions of a resumed campaign [s] (0 for a new one)."""
-    import json
     path = os.path.join(out_dir, results.CAMPAIGN_JSON)
     try:
         with open(path, encoding='utf-8') as stream:
@@ -242,7 +246,6 @@ def _previous_wall(out_dir):
 
 def versions():
     """Versions of what computed the results (campaign.json)."""
-    import importlib.metadata as metadata
     out = {'python': platform.python_version(), 'platform': platform.platform()}
     for name in ('numpy', 'scipy', 'pyarrow', 'dask', 'distributed', 'numba', 'rlv_bringup',
                  'rlv_dynamics', 'rlv_controller', 'rlv_observer', 'rlv_guidance',
@@ -256,7 +259,6 @@ def versions():
 
 
 def _git_commit():
-    import subprocess
     root = os.environ.get('RLV_ROOT')
     if not root:
         return None
@@ -278,7 +280,6 @@ def run_campaign(spec, out_dir, workers=None, scheduler=None, quiet=False):
     start = time.monotonic()
     load_start = os.getloadavg()[0]
     os.makedirs(out_dir, exist_ok=True)
-    import yaml
     with open(os.path.join(out_dir, results.CAMPAIGN_YAML), 'w', encoding='utf-8') as stream:
         yaml.safe_dump(spec.to_document(), stream, sort_keys=False)
     prepared = prepare_cases(spec, out_dir)

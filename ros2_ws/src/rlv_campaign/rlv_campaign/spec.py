@@ -38,6 +38,8 @@ import math
 import os
 import re
 
+from rlv_bringup.core import scenarios
+from rlv_common.core import params as params_mod
 import yaml
 
 DISTRIBUTIONS = ('normal', 'uniform', 'list')
@@ -177,7 +179,6 @@ def _positive_float(value, name):
 
 
 def _closest(word, candidates):
-    from rlv_common.core import params as params_mod
     match = params_mod.closest_name(word, list(candidates))
     if match is None:
         close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
@@ -192,7 +193,6 @@ def _check_fields(mapping, allowed, where):
 
 
 def _resolve_base(base, campaign_dir):
-    from rlv_bringup.core import scenarios
     if not isinstance(base, str) or not base:
         raise SpecError(f'base must be a gain set name or a parameter file, got {base!r}')
     if base in scenarios.GAIN_SETS:
@@ -205,7 +205,6 @@ def _resolve_base(base, campaign_dir):
 
 def read_document(path):
     """The YAML document of a ROS 2 parameter file as written (nested, node blocks)."""
-    from rlv_common.core import params as params_mod
     params_mod.read_param_blocks(path)          # validates the structure, names the cause
     with open(path, encoding='utf-8') as stream:
         return yaml.safe_load(stream) or {}
@@ -213,7 +212,6 @@ def read_document(path):
 
 def declared_default(node, param):
     """The default a node declares for ``param`` (None when it declares none)."""
-    from rlv_bringup.core import scenarios
     return scenarios.node_declarations().get(node, {}).get(param)
 
 
@@ -223,8 +221,6 @@ def valid_keys(document):
     The parameters of the base file and every parameter the nodes declare with a default
     (`rlv_bringup.core.scenarios.node_declarations`), the file's value first.
     """
-    from rlv_bringup.core import scenarios
-    from rlv_common.core import params as params_mod
     declarations = scenarios.node_declarations()
     keys = {}
     for node in list(document) + [n for n in declarations if n not in document]:
@@ -327,7 +323,6 @@ def parse_dispersion(entry, keys, position):
 
 def parse(document, path='<campaign>', campaign_dir='.'):
     """Validate a campaign document (already loaded YAML) into a `CampaignSpec`."""
-    from rlv_bringup.core import scenarios
     if not isinstance(document, dict):
         raise SpecError(f'{path}: top level must be a mapping of campaign fields')
     _check_fields(document, DEFAULTS, path)

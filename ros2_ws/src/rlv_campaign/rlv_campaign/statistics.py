@@ -16,7 +16,10 @@ Executive summary
 import math
 
 import numpy as np
+import pyarrow as pa
 from scipy import stats as sps
+
+from rlv_campaign import results
 
 CONFIDENCE = 0.95
 BOOTSTRAP_SAMPLES = 2000
@@ -70,9 +73,6 @@ def _rows(table):
 
 def numeric_metrics(table):
     """Summary columns that are numbers (not keys, dispersions or wall-clock figures)."""
-    import pyarrow as pa
-
-    from rlv_campaign import results
     skip = set(results.KEY_COLUMNS) | set(results.NONDETERMINISTIC_COLUMNS)
     return [field.name for field in table.schema
             if field.name not in skip and not field.name.startswith(('dispersion.', 'scenario.'))
