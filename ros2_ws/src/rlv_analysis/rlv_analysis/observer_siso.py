@@ -155,9 +155,9 @@ def plot(traces, path):
     """Fig. 3 equivalent: truth and estimates (top), estimation errors (bottom)."""
     # Imported only when a figure is asked for: matplotlib adds 0.7-1.0 s to the start-up
     # (measured on the 2-core machine under load), paid only with --plot.
-    import matplotlib
+    import matplotlib  # noqa: PLC0415
     matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415
     t, truth = traces['t'], traces['truth']
     figure, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
     top.plot(t, truth, 'k-', lw=1.5, label='truth $\\Delta f$')

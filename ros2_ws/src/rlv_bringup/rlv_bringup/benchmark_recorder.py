@@ -21,11 +21,14 @@ A benchmark, not a test: it reports speed and never fails on it.
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
 import time
 
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.serialization import serialize_message
 from rlv_recorder.core import bag_reader, bag_writer
 
 FLIGHT_S = 500.0
@@ -33,8 +36,6 @@ FLIGHT_S = 500.0
 
 def writer_throughput(directory, count=200_000):
     """(messages/s, MB/s) of BagWriter alone on Vector3Stamped messages."""
-    from geometry_msgs.msg import Vector3Stamped
-    from rclpy.serialization import serialize_message
     payloads = []
     for k in range(1000):
         msg = Vector3Stamped()
@@ -84,7 +85,6 @@ def recorder_throughput(directory, steps):
                        stdout=subprocess.DEVNULL, timeout=600)
         time.sleep(1.0)
     finally:
-        import signal
         os.killpg(recorder.pid, signal.SIGINT)
         recorder.wait(timeout=30)
     reader = bag_reader.BagReader(bag)

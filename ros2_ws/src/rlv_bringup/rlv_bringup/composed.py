@@ -18,17 +18,17 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rlv_common import topics
 from rlv_common.node_main import EXIT_BAD_PARAMETER, ParameterValueError, spin_nodes
+from rlv_controller.inner_controller_node import InnerControllerNode
+from rlv_controller.outer_controller_node import OuterControllerNode
+from rlv_dynamics.plant_node import PlantNode
+from rlv_guidance.guidance_node import GuidanceNode
+from rlv_observer.observer_node import ObserverNode
+
+from rlv_bringup.monitor_node import MonitorNode
 
 
 def build_nodes(observer):
     """The graph's nodes, plant first (it starts the flight once the others exist)."""
-    from rlv_controller.inner_controller_node import InnerControllerNode
-    from rlv_controller.outer_controller_node import OuterControllerNode
-    from rlv_dynamics.plant_node import PlantNode
-    from rlv_guidance.guidance_node import GuidanceNode
-    from rlv_observer.observer_node import ObserverNode
-
-    from rlv_bringup.monitor_node import MonitorNode
     nodes = []
     try:
         nodes.append(PlantNode())

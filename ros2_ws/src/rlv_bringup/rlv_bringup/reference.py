@@ -80,7 +80,8 @@ def write_outputs(args, series, scenario_dict, wall, status, message, torque_lim
     if args.summary:
         summary_mod.write_summary(summary, args.summary)
     if args.plots and len(series) > 1:
-        from rlv_bringup.core import plots
+        # Lazy: plots imports matplotlib.pyplot (0.6 s or more), paid only with --plots.
+        from rlv_bringup.core import plots  # noqa: PLC0415
         label = f"{scenario_dict.get('name')} / {scenario_dict.get('gains')}"
         plots.plot_run(series, args.plots, label=label, torque_limit=torque_limit)
     return summary

@@ -34,6 +34,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
@@ -63,7 +64,6 @@ class ParameterValueError(ValueError):
 def make_executor(kind='events', context=None):
     """``'events'``: rclpy.experimental.EventsExecutor; ``'single'``: SingleThreadedExecutor."""
     if kind == 'events':
-        from rclpy.experimental import EventsExecutor
         return EventsExecutor(context=context)
     if kind == 'single':
         return SingleThreadedExecutor(context=context)

@@ -52,8 +52,10 @@ if __name__ == '__main__':
 
 import rclpy  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
+from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
 
 from .core import bag_reader, qos_yaml, replay_plan, stamps  # noqa: E402
 from .recorder_node import message_class  # noqa: E402
@@ -118,7 +120,6 @@ class Player(Node):
                 for ns in (namespaces or [''])]
         self.clock_pub = None
         if own_clock:
-            from rosgraph_msgs.msg import Clock
             self.clock_pub = self.create_publisher(Clock, '/clock', QoSProfile(
                 history=HistoryPolicy.KEEP_LAST, depth=1,
                 reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -165,7 +166,9 @@ def _any_type(node, topic):
             if name == topic and types:
                 return message_class(types[0])
         time.sleep(0.05)
-    from geometry_msgs.msg import Vector3Stamped
+    # Lazy: geometry_msgs takes 0.6 s to import, which --help and the bag checks (exit 2)
+    # need not wait for.
+    from geometry_msgs.msg import Vector3Stamped  # noqa: PLC0415
     return Vector3Stamped
 
 
@@ -313,7 +316,6 @@ def run(args, ros_args):
     _announce(args, reader, topics)
     rclpy.init(args=['rlv_replay'] + ros_args,
                signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    from rclpy.experimental import EventsExecutor
     executor = EventsExecutor()
     player = None
     code = 0

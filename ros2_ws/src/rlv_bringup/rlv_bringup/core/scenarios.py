@@ -36,6 +36,7 @@ import math
 import os
 import sys
 
+from ament_index_python.packages import get_package_share_directory
 from rlv_common.core import params as params_mod
 from rlv_controller.core import parameters as controller_parameters
 from rlv_controller.core import super_twisting
@@ -90,7 +91,6 @@ GAIN_SETS = {'paper': 'paper.yaml', 'theory': 'theory.yaml', 'conditions': 'cond
 def config_dir():
     """Directory of the installed parameter files (``share/rlv_bringup/config``)."""
     try:
-        from ament_index_python.packages import get_package_share_directory
         share = get_package_share_directory(PACKAGE)
     except Exception:  # noqa: BLE001 - no ament index: fall back to the venv's share/
         share = os.path.join(sys.prefix, 'share', PACKAGE)
