@@ -16,6 +16,9 @@ import sys
 import tempfile
 import time
 
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rlv_bringup.core import scenarios
 from rlv_common.processes import (
     clean_zombie_shm,
     group_alive,
@@ -23,6 +26,7 @@ from rlv_common.processes import (
     shm_snapshot,
     stop_all,
 )
+from rlv_common.qos import DATA_QOS
 
 
 def python_module(module, *args):
@@ -139,8 +143,6 @@ class TopicProbe:
     """
 
     def __init__(self, topics, qos=None, node_name='rlv_test_probe'):
-        import rclpy
-        from rlv_common.qos import DATA_QOS
         self._rclpy = rclpy
         self._context = rclpy.Context()
         rclpy.init(context=self._context)
@@ -149,7 +151,6 @@ class TopicProbe:
         for topic, msg_type in topics.items():
             self.node.create_subscription(
                 msg_type, topic, self.messages[topic].append, qos or DATA_QOS)
-        from rclpy.executors import SingleThreadedExecutor
         self.executor = SingleThreadedExecutor(context=self._context)
         self.executor.add_node(self.node)
 
@@ -214,5 +215,4 @@ def assert_no_processes_with(text, timeout=2.0):
 
 def installed_param_file(name='paper.yaml'):
     """Path of a parameter file installed with rlv_bringup (share/rlv_bringup/config)."""
-    from rlv_bringup.core import scenarios
     return os.path.join(scenarios.config_dir(), name)

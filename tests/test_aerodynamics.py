@@ -6,13 +6,20 @@ coefficient); the merged grid of the fast derivative is exact; the axis/sign map
 HORUS conventional axes onto the paper's body frame; the trim model; the vehicle-file errors.
 """
 import csv
+import dataclasses
 import math
 import os
 import shutil
 
 import numpy as np
 import pytest
-from rlv_dynamics.core.aerodynamics import AeroModel, load_coefficient_tables, merged_node_table
+from rlv_dynamics.core.aerodynamics import (
+    AeroModel,
+    bilinear,
+    load_coefficient_tables,
+    locate,
+    merged_node_table,
+)
 from rlv_dynamics.core.vehicle import default_vehicle_path, load_vehicle, VehicleFileError
 
 DEG = math.pi / 180.0
@@ -82,7 +89,6 @@ def test_merged_grid_is_exact(tables):
     alpha_grid, mach_grid, nodes = merged_node_table(ordered, extra_mach=(6.0, 4.2))
     rng = np.random.default_rng(11)
     for alpha, mach in zip(rng.uniform(-5, 60, 300), rng.uniform(0.5, 70, 300)):
-        from rlv_dynamics.core.aerodynamics import bilinear, locate
         i, fa = locate(alpha_grid, alpha)
         j, fm = locate(mach_grid, mach)
         for k, table in enumerate(ordered):
@@ -91,7 +97,6 @@ def test_merged_grid_is_exact(tables):
 
 
 def _model(vehicle, **changes):
-    import dataclasses
     return AeroModel(dataclasses.replace(vehicle, **changes))
 
 

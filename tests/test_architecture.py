@@ -2,6 +2,7 @@
 import ast
 import os
 import pathlib
+import subprocess
 import xml.etree.ElementTree as ElementTree
 
 import pytest
@@ -62,7 +63,6 @@ def test_every_entry_script_pins_dds_to_loopback():
 
 def test_env_sh_keeps_stderr_and_takes_a_domain(tmp_path):
     """Sourcing env.sh must not swallow the script's stderr (error messages) and sets a domain."""
-    import subprocess
     env_sh = pathlib.Path(__file__).resolve().parent.parent / 'scripts' / 'env.sh'
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
     env['TMPDIR'] = str(tmp_path)

@@ -5,6 +5,7 @@ Every bag written by `BagWriter` is opened with two independent readers as well 
 recorded definitions) and the ``mcap`` reader with ``mcap_ros2`` decoding. Values are
 compared exactly (CDR float64 round-trips bit for bit).
 """
+import errno
 import os
 import shutil
 
@@ -23,6 +24,7 @@ from rlv_recorder.core import (
     replay_plan,
     stamps,
 )
+from rlv_recorder.recorder_node import WriterThread
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 from rosgraph_msgs.msg import Clock
@@ -386,9 +388,6 @@ def test_damaged_footer_is_named_and_the_data_still_reads(tmp_path, complete_bag
 def test_disk_full_mid_run_stops_writing_with_a_clear_error(tmp_path):
     """ENOSPC while recording: the writer thread keeps running (no crash), stops writing,
     keeps the complete chunks readable and reports the cause (recorder exit status 3)."""
-    import errno
-
-    from rlv_recorder.recorder_node import WriterThread
 
     class FullDisk(bag_writer.BagWriter):
         def write(self, *args, **kwargs):

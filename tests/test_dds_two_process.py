@@ -12,6 +12,8 @@ import textwrap
 
 from geometry_msgs.msg import Vector3Stamped
 import pytest
+from rlv_common.conversions import fill_vector, make_vector_msg, vector_from_msg
+from rlv_common.qos import DATA_QOS
 from ros_helpers import ProcessGroup, TopicProbe
 
 pytestmark = pytest.mark.integration
@@ -50,8 +52,6 @@ def test_environment_is_loopback_only(ros_domain_id):
 
 
 def test_message_round_trip_between_two_processes(ros_domain_id):
-    from rlv_common.conversions import fill_vector, make_vector_msg, vector_from_msg
-    from rlv_common.qos import DATA_QOS
     with ProcessGroup() as group:
         echo = group.start('echo', [sys.executable, '-c', ECHO_NODE])
         with TopicProbe({'/rlv_test/pong': Vector3Stamped}) as probe:

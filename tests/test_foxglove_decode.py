@@ -13,9 +13,11 @@ import shutil
 import subprocess
 import sys
 
+from geometry_msgs.msg import Vector3Stamped
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
+from rclpy.serialization import serialize_message
 from rlv_recorder import bag_info
 from rlv_recorder.core import bag_writer, msg_definitions
 from rosbags.rosbag2 import Reader as RosbagsReader
@@ -125,8 +127,6 @@ def test_attitude_matches_mcap_ros2(flight_bag):
 
 def write_old_schema_bag(path, steps=50):
     """A bag as written before the schema fix: dependency lines ``MSG: pkg/msg/Type``."""
-    from geometry_msgs.msg import Vector3Stamped
-    from rclpy.serialization import serialize_message
     vector_type = 'geometry_msgs/msg/Vector3Stamped'
     old = msg_definitions.full_definition(vector_type).replace(
         'MSG: std_msgs/Header', 'MSG: std_msgs/msg/Header').replace(

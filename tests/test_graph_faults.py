@@ -20,6 +20,7 @@ import time
 
 from geometry_msgs.msg import Vector3Stamped
 import pytest
+from rlv_common.qos import DATA_QOS
 from ros_helpers import (
     assert_no_processes_with,
     installed_param_file,
@@ -97,7 +98,6 @@ class FakeController:
     """Answers each state with a torque of the same stamp (or NaN, or stops)."""
 
     def __init__(self, probe, answer_steps, torque=(1.0, 2.0, 3.0)):
-        from rlv_common.qos import DATA_QOS
         self.pub = probe.node.create_publisher(Vector3Stamped, '/rlv/control/torque_command',
                                                DATA_QOS)
         # Publishers that make the plant's start-up check pass (the pipeline topics).
@@ -152,7 +152,6 @@ def test_non_finite_torque_is_rejected_and_never_integrated(ros_domain_id, paper
 
 
 def test_non_finite_state_is_rejected_by_the_controller(ros_domain_id, paper_params):
-    from rlv_common.qos import DATA_QOS
     with ProcessGroup() as group:
         ctrl = group.start('outer_controller', node_argv(
             'rlv_controller.outer_controller_node', 'outer_controller', paper_params))

@@ -18,7 +18,9 @@ import sys
 import types
 
 import pytest
-from ros_helpers import assert_no_processes_with
+from rlv_bringup.launcher import compare_recording
+from rlv_recorder.core import bag_reader, stamps
+from ros_helpers import assert_no_processes_with, installed_param_file
 
 OUTER_TIMEOUT_S = 300.0
 RECORDED_RUNS = 8
@@ -55,7 +57,6 @@ def test_a_node_hanging_at_exit_is_named_stopped_and_fails_the_run(tmp_path, ros
 
 @pytest.mark.integration
 def test_recorded_runs_hold_every_step_from_step_0(tmp_path, ros_domain_id):
-    from rlv_recorder.core import bag_reader, stamps
     steps = 100
     for run in range(RECORDED_RUNS):
         bag = tmp_path / f'bag{run}'
@@ -82,7 +83,6 @@ def test_a_slow_recorder_slows_the_flight_instead_of_losing_samples(tmp_path, ro
     all but the last window of /clock messages, so its wall time is at least (steps - 20 -
     slack) x delay, far above what the graph needs alone, and nothing is lost.
     """
-    from ros_helpers import installed_param_file
     params = tmp_path / 'params.yaml'
     text = open(installed_param_file('paper.yaml'), encoding='utf-8').read()
     params.write_text(text.replace('rlv_plant:\n  ros__parameters:\n',
@@ -110,7 +110,6 @@ def _fake_run(tmp_path, published, written):
 
 
 def test_a_published_written_difference_is_reported_by_topic(tmp_path):
-    from rlv_bringup.launcher import compare_recording
     run, bag = _fake_run(tmp_path, {'/clock': 100, '/rlv/state/attitude': 100,
                                     '/parameter_events': 3},
                          {'/clock': 100, '/rlv/state/attitude': 98})
@@ -122,6 +121,5 @@ def test_a_published_written_difference_is_reported_by_topic(tmp_path):
 
 
 def test_equal_counts_are_complete(tmp_path):
-    from rlv_bringup.launcher import compare_recording
     run, bag = _fake_run(tmp_path, {'/clock': 7}, {'/clock': 7})
     assert compare_recording(run, bag)['complete']

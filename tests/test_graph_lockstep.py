@@ -25,6 +25,10 @@ import sys
 
 import numpy as np
 import pytest
+from rlv_bringup.core import closed_loop, scenarios
+from rlv_bringup.core.timeseries import TimeSeries
+from rlv_bringup.launcher import recorder_available
+from rlv_recorder.core import bag_reader, stamps
 from ros_helpers import assert_no_processes_with
 
 pytestmark = pytest.mark.integration
@@ -37,7 +41,6 @@ RUN_TIMEOUT_S = 600.0  # outer bound only: the launcher bounds every phase itsel
 
 def run_graph(tmp_path, *extra, duration=DURATION_S):
     """Run the launcher; returns (exit code, stderr, TimeSeries, summary dict)."""
-    from rlv_bringup.core.timeseries import TimeSeries
     run_dir = str(tmp_path / 'run')
     csv_path = str(tmp_path / 'graph.csv')
     argv = [sys.executable, '-m', 'rlv_bringup.launcher', '--duration', str(duration),
@@ -54,7 +57,6 @@ def run_graph(tmp_path, *extra, duration=DURATION_S):
 
 
 def reference(scenario, duration=DURATION_S, **overrides):
-    from rlv_bringup.core import closed_loop, scenarios
     spec = scenarios.resolve(scenario, duration_s=duration, **overrides)
     result = closed_loop.ClosedLoop(spec).run()
     assert result.ok, result.message
@@ -114,7 +116,6 @@ def test_steso_nodes_change_the_estimates_and_match_reference(tmp_path, ros_doma
 
 def test_compared_law_with_recording(tmp_path, ros_domain_id):
     """Recorded, with /clock every 7 steps: the bag's /clock is exactly that grid."""
-    from rlv_bringup.launcher import recorder_available
     bag = tmp_path / 'bag'
     extra = ['--record', str(bag)] if recorder_available() else ['--no-record']
     code, stderr, series, summary, _ = run_graph(tmp_path, '--scenario', 'compared', *extra,
@@ -122,7 +123,6 @@ def test_compared_law_with_recording(tmp_path, ros_domain_id):
     assert code == 0, stderr
     assert_same_series(series, reference('compared', duration=2.0))
     if recorder_available():
-        from rlv_recorder.core import bag_reader, stamps
         assert (bag / 'metadata.yaml').exists(), stderr
         assert summary['node_graph']['recorded_to'] == str(bag)
         clock = [stamps.leading_stamp_ns(message.data)

@@ -8,6 +8,7 @@ import importlib
 import os
 
 import pytest
+from rlv_bringup.launcher import node_specs
 from rlv_common import topics
 
 DOCS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs')
@@ -27,7 +28,6 @@ def test_every_topic_is_documented_with_type_and_publisher(info):
 
 
 def test_every_node_is_documented_and_its_module_imports():
-    from rlv_bringup.launcher import node_specs
     text = _read('node-graph.md')
     for name, module, _, _ in node_specs('seso', 'lockstep'):
         assert f'`{name}`' in text and f'`{module}' in text, name

@@ -13,6 +13,7 @@ import sys
 import pytest
 from rlv_bringup.core import scenarios
 from rlv_bringup.core import timeseries as tsc
+from rlv_dynamics.core.vehicle import default_vehicle_path
 import yaml
 
 TIMEOUT_S = 120
@@ -115,7 +116,6 @@ def test_missing_vehicle_file_exits_2_naming_it(tmp_path):
 
 
 def test_vehicle_file_with_a_missing_coefficient_exits_2_naming_it(tmp_path):
-    from rlv_dynamics.core.vehicle import default_vehicle_path
     source = pathlib.Path(default_vehicle_path())
     vehicle = yaml.safe_load(source.read_text())
     vehicle['aero_table'] = str(source.parent / vehicle['aero_table'])

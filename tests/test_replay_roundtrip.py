@@ -5,11 +5,14 @@ No fixed sleeps: the publisher and the replay exit only once their reliable subs
 acknowledged every message, and every wait has a generous outer timeout.
 """
 import json
+import os
 import shutil
 import signal
 
 import pytest
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from rlv_recorder.core import bag_reader
+from rlv_recorder.replay_node import qos_from_offers
 from ros_helpers import ProcessGroup, python_module
 from test_recorder_processes import (
     EVENT_TIMEOUT_S,
@@ -27,7 +30,6 @@ STEPS = 300
 @pytest.fixture(scope='module')
 def original(tmp_path_factory):
     """A recorded synthetic run (3 s of simulated time, every contract topic)."""
-    import os
     tmp_path = tmp_path_factory.mktemp('original')
     domain = (os.getpid() * 7) % 90 + 1  # a domain of its own, away from the fixture's block
     env = dict(os.environ, ROS_DOMAIN_ID=str((domain + 50) % 100 + 1))
@@ -180,8 +182,6 @@ def test_interrupted_replay_exits_130_or_143_without_traceback(tmp_path, ros_dom
 
 def test_topic_without_recorded_qos_is_replayed_with_an_offer_every_subscriber_accepts():
     """A bag with an empty offered_qos_profiles must still reach transient-local subscribers."""
-    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-    from rlv_recorder.replay_node import qos_from_offers
 
     qos = qos_from_offers([])
     assert qos.durability == DurabilityPolicy.TRANSIENT_LOCAL

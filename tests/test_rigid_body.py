@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 import pytest
+from rlv_common.core.com_model import gyroscopic_acceleration
+from rlv_common.core.frames import quaternion_derivative
 from rlv_dynamics.core import rigid_body
 from rlv_dynamics.core.plant import PlantConfig, RLVPlant
 
@@ -52,7 +54,6 @@ def _euler_quaternion_rhs(inertia):
 
 
 def rigid_body_quaternion_rate(q, w):
-    from rlv_common.core.frames import quaternion_derivative
     return quaternion_derivative(q, w)
 
 
@@ -101,7 +102,6 @@ def test_gravity_is_inverse_square():
 
 
 def test_euler_rate_gyroscopic_term_matches_com_phi():
-    from rlv_common.core.com_model import gyroscopic_acceleration
     inertia = (56241.0, 1e6, 985392.0)
     omega = (0.3, -0.2, 0.1)
     np.testing.assert_allclose(rigid_body.euler_rate(inertia, omega, (0, 0, 0)),
