@@ -3,8 +3,7 @@
   Fast DDS profile of every process the project starts: every DDS socket on loopback.
   scripts/env.sh and tests/conftest.py export it (FASTRTPS_DEFAULT_PROFILES_FILE, the name
   Fast DDS 2.x reads, and FASTDDS_DEFAULT_PROFILES_FILE) with
-  ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT, so that rmw_fastrtps leaves the participant as
-  this profile defines it (docs/node-graph.md, "DDS on loopback only"):
+  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (docs/node-graph.md, "DDS on loopback only"):
   * transports: UDPv4 restricted to 127.0.0.1 and shared memory; no builtin transports;
   * discovery: unicast to 127.0.0.1 only (initial peers), no multicast locator at all;
   * discovery traffic on 127.0.0.1; user data on shared memory, or UDP on 127.0.0.1 (the

@@ -5,10 +5,8 @@ export RLV_ROOT
 export RLV_VENV="${RLV_VENV:-$RLV_ROOT/.venv}"
 # DDS must never discover, listen or send on any interface other than loopback. The Fast DDS
 # profile config/fastdds_loopback.xml does it all: UDPv4 on 127.0.0.1 plus shared memory,
-# discovery by unicast to 127.0.0.1, no multicast. ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-# is NOT used: with it rmw_fastrtps adds an any-address (0.0.0.0) metatraffic locator to the
-# participant, and Fast DDS then opens a socket on 0.0.0.0 and one on every external address
-# of the machine in every process (docs/node-graph.md, "DDS on loopback only").
+# discovery by unicast to 127.0.0.1, no multicast; ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# keeps discovery on this host (docs/node-graph.md, "DDS on loopback only").
 export RLV_FASTDDS_PROFILE="$RLV_ROOT/config/fastdds_loopback.xml"
 if [ ! -r "$RLV_FASTDDS_PROFILE" ]; then
   echo "env.sh: error: the loopback DDS profile $RLV_FASTDDS_PROFILE is missing" >&2
@@ -17,7 +15,7 @@ fi
 export FASTRTPS_DEFAULT_PROFILES_FILE="$RLV_FASTDDS_PROFILE"   # the name Fast DDS 2.x reads
 export FASTDDS_DEFAULT_PROFILES_FILE="$RLV_FASTDDS_PROFILE"    # the name Fast DDS 3.x reads
 unset SKIP_DEFAULT_XML_FILE FASTDDS_BUILTIN_TRANSPORTS
-export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 unset ROS_STATIC_PEERS ROS_LOCALHOST_ONLY
 # A domain of its own unless the caller chose one (e.g. to watch a run from another shell):
 # the first id from a PID-derived start whose lock file no other run holds (tests/conftest.py

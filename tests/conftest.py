@@ -3,8 +3,8 @@
 Set before any test imports rclpy, so that every node created in-process or in a child
 process (which inherits os.environ) stays on loopback and never sees another run: the same
 Fast DDS profile as scripts/env.sh (config/fastdds_loopback.xml, every socket on 127.0.0.1,
-discovery by unicast to 127.0.0.1) with ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT, so
-that rmw_fastrtps does not add its any-address locator (docs/node-graph.md).
+discovery by unicast to 127.0.0.1) with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+(docs/node-graph.md, "DDS on loopback only").
 """
 import fcntl
 import itertools
@@ -17,7 +17,7 @@ from rlv_common.processes import clean_orphan_shm
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FASTDDS_PROFILE = os.path.join(REPO_ROOT, 'config', 'fastdds_loopback.xml')
-DISCOVERY_RANGE = 'SYSTEM_DEFAULT'
+DISCOVERY_RANGE = 'LOCALHOST'
 if not os.path.isfile(FASTDDS_PROFILE):
     raise RuntimeError(f'the loopback DDS profile {FASTDDS_PROFILE} is missing')
 os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = FASTDDS_PROFILE   # the name Fast DDS 2.x reads

@@ -52,7 +52,7 @@ def test_every_entry_script_pins_dds_to_loopback():
     scripts = pathlib.Path(__file__).resolve().parent.parent / 'scripts'
     env = (scripts / 'env.sh').read_text()
     assert 'export FASTRTPS_DEFAULT_PROFILES_FILE="$RLV_FASTDDS_PROFILE"' in env
-    assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT' in env
+    assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in env
     for script in sorted(scripts.glob('*.sh')):
         if script.name in ('env.sh', 'lock_requirements.sh'):
             continue
