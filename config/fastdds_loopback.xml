@@ -8,6 +8,10 @@
   * discovery: unicast to 127.0.0.1 only (initial peers), no multicast locator at all;
   * discovery traffic on 127.0.0.1; user data on shared memory, or UDP on 127.0.0.1 (the
     default user locators, left to Fast DDS so that it keeps the shared-memory one).
+  For LOCALHOST rmw_fastrtps appends its own UDPv4 transport (no whitelist) after these:
+  the transports here bind the listening ports on 127.0.0.1 first, so that transport can
+  only add its two send sockets (0.0.0.0 and the external address, kernel-picked ports),
+  which send to 127.0.0.1 only.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

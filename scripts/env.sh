@@ -6,7 +6,9 @@ export RLV_VENV="${RLV_VENV:-$RLV_ROOT/.venv}"
 # DDS must never discover, listen or send on any interface other than loopback. The Fast DDS
 # profile config/fastdds_loopback.xml does it all: UDPv4 on 127.0.0.1 plus shared memory,
 # discovery by unicast to 127.0.0.1, no multicast; ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-# keeps discovery on this host (docs/node-graph.md, "DDS on loopback only").
+# keeps discovery on this host. Every listening socket is on 127.0.0.1; the UDPv4 transport
+# rmw_fastrtps adds for LOCALHOST still opens two send sockets, on 0.0.0.0 and the external
+# address, that send to 127.0.0.1 only (docs/node-graph.md, "DDS on loopback only").
 export RLV_FASTDDS_PROFILE="$RLV_ROOT/config/fastdds_loopback.xml"
 if [ ! -r "$RLV_FASTDDS_PROFILE" ]; then
   echo "env.sh: error: the loopback DDS profile $RLV_FASTDDS_PROFILE is missing" >&2
