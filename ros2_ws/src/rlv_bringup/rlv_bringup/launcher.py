@@ -6,7 +6,7 @@ Usage::
         [--scenario proposed|steso|compared] [--gains paper|theory]
         [--mode lockstep|realtime] [--duration S] [--params FILE] [--record BAG_DIR]
         [--no-record] [--summary FILE.json] [--timeseries FILE.csv] [--composed]
-        [--run-dir DIR] [--quiet]
+        [--run-dir DIR] [--replace NODE=COMMAND]... [--external NODE]... [--quiet]
 
 What it does (docs/node-graph.md): resolves the scenario exactly as the reference loop does
 (`rlv_bringup.core.scenarios.resolve`), writes the effective ROS 2 parameter file into the
@@ -40,6 +40,7 @@ import time
 import numpy as np
 import yaml
 
+from rlv_bringup import replacements
 from rlv_bringup.core import scenarios
 from rlv_common import topics
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
@@ -128,6 +129,22 @@ def node_argv(module, node_name, params_file, extra=(), params=None):
     for key, value in (params or {}).items():
         argv += ['-p', f'{key}:={_ros_scalar(value)}']
     return argv
+
+
+def graph_argvs(specs, params_file, replaced=replacements.Replacements()):
+    """``[(node_name, argv)]`` of the processes to start for ``specs`` (`node_specs`).
+
+    A replaced node runs its user's command plus `replacements.ros_args`; an external node
+    is left out (started elsewhere, docs/node-contract.md).
+    """
+    argvs = []
+    for name, module, extra, params in specs:
+        if name in replaced.commands:
+            argvs.append((name, replaced.commands[name]
+                          + replacements.ros_args(name, params_file)))
+        elif name not in replaced.external:
+            argvs.append((name, node_argv(module, name, params_file, extra, params)))
+    return argvs
 
 
 class _ProgressReader(threading.Thread):
@@ -233,9 +250,9 @@ class GraphRun:
                     self.spec.observer, '--ros-args', '--params-file', params_file]
             self._start('composed', argv, capture_progress=True)
             return
-        for name, module, extra, params in node_specs(self.spec.observer, self.args.mode):
-            self._start(name, node_argv(module, name, params_file, extra, params),
-                        capture_progress=(name == topics.MONITOR))
+        specs = node_specs(self.spec.observer, self.args.mode)
+        for name, argv in graph_argvs(specs, params_file, self.args.replacements):
+            self._start(name, argv, capture_progress=(name == topics.MONITOR))
 
     # -- the run ----------------------------------------------------------------------------
     def wait(self):
@@ -392,6 +409,13 @@ def build_parser():
     parser.add_argument('--codec', choices=('struct', 'rclpy'), default='struct',
                         help='message (de)serialisation in the nodes: raw CDR with struct '
                         '(default) or rclpy message objects (diagnostic)')
+    parser.add_argument('--replace', action='append', default=[], metavar='NODE=COMMAND',
+                        help='start COMMAND (split like a shell) instead of node NODE, with '
+                        '--ros-args --params-file FILE -r __node:=NODE appended '
+                        '(docs/node-contract.md; repeatable)')
+    parser.add_argument('--external', action='append', default=[], metavar='NODE',
+                        help='start nothing for NODE: wait for a node of that name started '
+                        'elsewhere; prints the command line to use (repeatable)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
     return parser
 
@@ -425,6 +449,9 @@ def main(argv=None):
             raise ValueError('--stall-timeout and --startup-timeout must be > 0')
         if args.clock_decimation is not None and args.clock_decimation < 1:
             raise ValueError(f'--clock-decimation must be >= 1, got {args.clock_decimation}')
+        args.replacements = replacements.parse(args.replace, args.external)
+        if args.replacements and args.composed:
+            raise ValueError('--replace / --external need separate processes, not --composed')
     except (ValueError, OSError) as err:
         _error(str(err))
         return EXIT_BAD_INPUT
@@ -458,6 +485,7 @@ def execute(run, bag_dir):
     params_file = write_params_file(os.path.join(run.run_dir, 'params.yaml'), spec,
                                     graph_params, node_extra)
     code = EXIT_OK
+    _announce(args, params_file)
     try:
         if bag_dir:
             run.start_recorder(bag_dir)
@@ -472,9 +500,22 @@ def execute(run, bag_dir):
     finally:
         run.stop()
     if run.failure:
+        run.failure = replacements.blame(run.failure, args.replacements)
         _error(run.failure)
         code = EXIT_RUN_FAILED
     return report(run, rows_path, latency_path, bag_dir, code)
+
+
+def _announce(args, params_file):
+    """Print the ROS domain (and how to start the external nodes) before anything starts."""
+    domain = os.environ.get('ROS_DOMAIN_ID', '0')
+    lines = replacements.external_instructions(args.replacements, params_file, domain,
+                                               args.startup_timeout)
+    if lines or not args.quiet:
+        lines.insert(0, f'ROS_DOMAIN_ID={domain} (ROS_AUTOMATIC_DISCOVERY_RANGE='
+                     f'{os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")})')
+    for line in lines:
+        print(f'run_sim: {line}', file=sys.stderr, flush=True)
 
 
 def report(run, rows_path, latency_path, bag_dir, code):
@@ -504,6 +545,7 @@ def report(run, rows_path, latency_path, bag_dir, code):
         'steps_per_s': steps / wall if wall and wall > 0 else None,
         'wall_with_startup_s': run.total_wall,
         'clock_decimation': clock_decimation(args, bag_dir), 'codec': args.codec,
+        'replaced_nodes': args.replacements.labels(),
     }
     if args.mode == 'realtime' and os.path.exists(latency_path):
         with open(latency_path, encoding='utf-8') as stream:

@@ -1,0 +1,159 @@
+"""The example replacement observer (examples/leso_observer.py): its maths, offline.
+
+The LESO is written against docs/node-contract.md only (no project imports), so it carries
+its own copy of R and of the gyroscopic term of eq. (3); these tests check that copy against
+`rlv_common.core.com_model`, check the bandwidth parameterisation through the closed form of
+its error dynamics (a double pole at 1 - omega_o dt), and fly it open loop on the
+control-oriented model eq. (3) integrated finely with a known lumped disturbance, where the
+estimate must follow the disturbance within the bound derived from the LESO's frequency
+response.
+"""
+import importlib.util
+import math
+import os
+
+import numpy as np
+import pytest
+
+from rlv_common.core import com_model
+
+EXAMPLE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                       'examples', 'leso_observer.py')
+EXACT = 1e-12
+DT = 0.01
+INERTIA = np.array([56241.0, 1.0e6, 985392.0])
+
+
+@pytest.fixture(scope='module')
+def leso():
+    spec = importlib.util.spec_from_file_location('leso_observer', EXAMPLE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_example_imports_nothing_of_the_project():
+    with open(EXAMPLE, encoding='utf-8') as stream:
+        imports = [line.split()[1] for line in stream
+                   if line.startswith(('import ', 'from '))]
+    allowed = ('math', 'sys', 'time', 'numpy', 'rclpy', 'geometry_msgs')
+    assert imports and all(name.split('.')[0] in allowed for name in imports), imports
+
+
+def test_signals_use_eq_3_as_the_project_does(leso):
+    """R omega and J0^-1 Phi J0 omega of the example equal com_model's at random points."""
+    rng = np.random.default_rng(12)
+    for _ in range(50):
+        attitude = rng.uniform(-1.2, 1.2, 3)
+        euler = rng.uniform(-1.2, 1.2, 3)
+        omega = rng.normal(0.0, 0.3, 3)
+        command, command_rate = rng.normal(0.0, 1.0, 3), rng.normal(0.0, 0.1, 3)
+        z, model_rate = leso.outer_signals(attitude, omega, euler, command, command_rate)
+        r_matrix = com_model.attitude_kinematics_matrix(*attitude, euler[1])
+        np.testing.assert_allclose(model_rate, r_matrix @ omega - command_rate, atol=EXACT)
+        assert np.all(np.abs(z) <= math.pi)
+        np.testing.assert_allclose(np.cos(z), np.cos(attitude - command), atol=EXACT)
+        torque, rate_command = rng.normal(0.0, 1e5, 3), rng.normal(0.0, 0.2, 3)
+        z, model_rate = leso.inner_signals(omega, rate_command, command_rate, torque, INERTIA)
+        np.testing.assert_allclose(z, omega - rate_command, atol=EXACT)
+        np.testing.assert_allclose(
+            model_rate, com_model.inner_model_rate(INERTIA, omega, torque) - command_rate,
+            atol=EXACT)
+
+
+@pytest.mark.parametrize('bandwidth', [5.0, 12.7, 60.0])
+def test_error_dynamics_have_a_double_pole_at_one_minus_bandwidth_dt(leso, bandwidth):
+    """Constant D, z advanced by forward Euler: the error obeys (q - rho)^2 e = 0, rho = 1 - w dt.
+
+    Gao's parameterisation puts both continuous poles at -omega_o; forward Euler maps them to
+    rho = 1 - omega_o dt, so every error sequence satisfies e_{k+2} = 2 rho e_{k+1} - rho^2 e_k.
+    """
+    rng = np.random.default_rng(3)
+    eso = leso.LinearESO(bandwidth)
+    disturbance = np.array([0.3, -0.1, 0.05])
+    z = np.array([0.2, 0.0, -0.4])
+    errors = []
+    for _ in range(300):
+        model_rate = rng.normal(0.0, 1.0, 3)
+        estimate = eso.update(z, model_rate, DT).copy()
+        errors.append(estimate - disturbance)
+        z = z + DT * (model_rate + disturbance)
+    errors = np.array(errors)
+    rho = 1.0 - bandwidth * DT
+    residual = errors[2:] - 2.0 * rho * errors[1:-1] + rho ** 2 * errors[:-2]
+    np.testing.assert_allclose(residual, 0.0, atol=1e-12)
+    assert np.max(np.abs(errors[-1])) < 1e-3 * np.max(np.abs(errors[0]))
+
+
+def _rk4(rate, t, state, h):
+    k1 = rate(t, state)
+    k2 = rate(t + h / 2, state + h / 2 * k1)
+    k3 = rate(t + h / 2, state + h / 2 * k2)
+    k4 = rate(t + h, state + h * k3)
+    return state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+AMPLITUDE = {'outer': np.array([0.02, 0.01, 0.03]), 'inner': np.array([0.2, 0.02, 0.03])}
+FREQUENCY = np.array([0.5, 0.3, 0.4])  # rad/s, the plant's disturbance frequencies
+
+
+def _disturbance(loop, t):
+    return AMPLITUDE[loop] * np.sin(FREQUENCY * t + np.array([0.3, 0.5, 1.0]))
+
+
+def _fly(leso, loop, duration=10.0, substeps=10):
+    """Open loop on eq. (3) (RK4, dt / substeps): returns t_k and estimate_k - D(t_k)."""
+    omega_of = lambda t: np.array([0.05 * np.sin(0.7 * t), 0.02 * np.cos(0.4 * t),  # noqa
+                                   0.03 * np.sin(0.5 * t)])
+    psi_of = lambda t: 0.1 * np.sin(0.2 * t)  # noqa: E731
+    command_of = lambda t: np.array([0.9 + 0.01 * t, 0.0, math.pi - 0.02 * t])  # noqa
+    command_rate = np.array([0.01, 0.0, -0.02])
+    torque_of = lambda t: np.array([1e4 * np.sin(t), 5e4 * np.cos(0.5 * t), 0.0])  # noqa
+    rate_command_of = lambda t: np.array([0.01 * np.sin(t), 0.0, 0.02 * np.cos(t)])  # noqa
+    rate_command_rate_of = lambda t: np.array([0.01 * np.cos(t), 0.0, -0.02 * np.sin(t)])  # noqa
+    if loop == 'outer':
+        def rate(t, attitude):
+            r_matrix = com_model.attitude_kinematics_matrix(*attitude, psi_of(t))
+            return r_matrix @ omega_of(t) + _disturbance(loop, t)
+        state = np.array([0.9, -0.03, math.pi - 0.01])
+    else:
+        def rate(t, omega):
+            return com_model.inner_model_rate(INERTIA, omega, torque_of(t)) \
+                + _disturbance(loop, t)
+        state = np.array([0.01, -0.02, 0.005])
+    eso = leso.LinearESO(leso.DEFAULT_BANDWIDTH)
+    times, errors = [], []
+    estimate = np.zeros(3)  # published for step 0 before any update
+    for k in range(round(duration / DT)):
+        t = k * DT
+        times.append(t)
+        errors.append(estimate - _disturbance(loop, t))
+        if loop == 'outer':
+            signals = leso.outer_signals(state, omega_of(t), np.array([0.0, psi_of(t), 0.0]),
+                                         command_of(t), command_rate)
+        else:
+            signals = leso.inner_signals(state, rate_command_of(t), rate_command_rate_of(t),
+                                         torque_of(t), INERTIA)
+        estimate = eso.update(*signals, DT).copy()
+        for j in range(substeps):
+            state = _rk4(rate, t + j * DT / substeps, state, DT / substeps)
+    return np.array(times), np.array(errors)
+
+
+@pytest.mark.parametrize('loop', ['outer', 'inner'])
+def test_estimate_follows_a_known_disturbance_on_eq_3(leso, loop):
+    """After the transient, |estimate - D| stays within the LESO's frequency-response bound.
+
+    Continuous LESO: d_hat / D = omega_o^2 / (s + omega_o)^2, so a sinusoid of amplitude A at
+    omega leaves an error of amplitude A |1 - H(j omega)|. The discrete observer adds the
+    forward-Euler lag of about half a step on the estimate, A omega dt / 2, and the model's
+    one-step integration error; a factor 2 on their sum bounds both.
+    """
+    t, errors = _fly(leso, loop)
+    omega_o = leso.DEFAULT_BANDWIDTH
+    response = omega_o ** 2 / (1j * FREQUENCY + omega_o) ** 2
+    bound = 2.0 * AMPLITUDE[loop] * (np.abs(1.0 - response) + FREQUENCY * DT / 2.0)
+    settled = t >= 10.0 / omega_o  # ten time constants of the double pole
+    assert np.all(np.abs(errors[settled]) <= bound), (np.abs(errors[settled]).max(0), bound)
+    # It converged into the band: it starts outside (the initial estimate is zero).
+    assert np.all(np.abs(errors[0]) > bound)
