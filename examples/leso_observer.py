@@ -35,6 +35,7 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -68,6 +69,10 @@ class LinearESO:
         self.z_hat = self.z_hat + dt * (model_rate + self.d_hat - self.beta_1 * error)
         self.d_hat = self.d_hat - dt * self.beta_2 * error
         return self.d_hat
+
+
+def complete(values):
+    return all(value is not None for value in values)
 
 
 def wrap(angle):
@@ -150,12 +155,12 @@ class LESONode(Node):
             if step >= self.next_step and self.pending.setdefault(
                     step, [None] * len(self.inputs))[slot] is None:
                 self.pending[step][slot] = value
-            while None not in self.pending.get(self.next_step, [None]):
+            while complete(self.pending.get(self.next_step, [None])):
                 self.run_step(self.next_step, self.pending.pop(self.next_step))
         elif step >= self.latest_step[slot]:
             self.latest[slot], self.latest_step[slot] = value, step
             if all(self.latest_step[i] == step for i in TRIGGER[self.loop]) \
-                    and step >= self.next_step and None not in self.latest:
+                    and step >= self.next_step and complete(self.latest):
                 self.run_step(step, list(self.latest))
 
     def run_step(self, step, values):
@@ -184,22 +189,25 @@ class LESONode(Node):
 
 def main():
     rclpy.init(args=sys.argv)
-    node, code = None, 0
     try:
         node = LESONode()
+    except ValueError as err:
+        print(f'leso_observer: ERROR: invalid parameter: {err}', file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(2)
+    code, executor = 0, EventsExecutor()  # callbacks dispatched in C++: ~2x faster
+    executor.add_node(node)
+    try:
         while rclpy.ok() and not node.done.done():
-            rclpy.spin_until_future_complete(node, node.done, timeout_sec=0.5)
+            executor.spin_until_future_complete(node.done, timeout_sec=0.5)
         code = node.done.result() if node.done.done() else 0
         if code == 0:  # the last estimates must reach every subscriber before we exit
             node.pub.wait_for_all_acked(Duration(seconds=8.0))
-    except ValueError as err:
-        print(f'leso_observer: ERROR: invalid parameter: {err}', file=sys.stderr)
-        code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 130
     finally:
-        if node is not None:
-            node.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
         rclpy.try_shutdown()
     sys.exit(code)
 

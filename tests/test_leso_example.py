@@ -157,3 +157,95 @@ def test_estimate_follows_a_known_disturbance_on_eq_3(leso, loop):
     assert np.all(np.abs(errors[settled]) <= bound), (np.abs(errors[settled]).max(0), bound)
     # It converged into the band: it starts outside (the initial estimate is zero).
     assert np.all(np.abs(errors[0]) > bound)
+
+
+# -- the graph flown with the example in place of both observers ---------------------------
+RECOMPUTE_TOLERANCE = 1e-9  # matrix product vs the adapters' scalar formulas: round-off only
+FLIGHT_S = 3.0
+OBSERVER_INPUTS = {
+    'outer': ('/rlv/state/attitude', '/rlv/state/angular_velocity', '/rlv/state/euler_angles',
+              '/rlv/guidance/attitude_command', '/rlv/guidance/attitude_command_rate'),
+    'inner': ('/rlv/state/angular_velocity', '/rlv/control/rate_command',
+              '/rlv/control/rate_command_rate', '/rlv/control/torque_command'),
+}
+
+
+def _recompute(observer, loop, inputs, steps, dt, inertia):
+    """Estimates of steps 1..steps from the recorded inputs of steps 0..steps-1 (project code)."""
+    from rlv_observer.core import loops
+    estimates = []
+    for k in range(steps):
+        values = [inputs[topic][k] for topic in OBSERVER_INPUTS[loop]]
+        if loop == 'outer':
+            estimates.append(loops.outer_observer_update(observer, *values, dt))
+        else:
+            estimates.append(loops.inner_observer_update(observer, *values, inertia, dt))
+    return np.array(estimates)
+
+
+def _linear_eso(bandwidth):
+    """The LESO built on the project's observer base: E-linear corrections (Gao 2003)."""
+    from rlv_observer.core.eso import ExtendedStateObserver
+
+    class ProjectLESO(ExtendedStateObserver):
+        def corrections(self, error):
+            return 2.0 * bandwidth * error, bandwidth ** 2 * error
+    return ProjectLESO(3)
+
+
+@pytest.mark.integration
+def test_graph_flies_with_the_example_in_place_of_both_observers(tmp_path, ros_domain_id,
+                                                                 repo_root, leso):
+    """run_sim --replace both observers: the flight completes, the summary is written, and the
+    recorded estimates are the LESO's: equal to a LESO recomputed offline with the project's
+    observer base and loop adapters from the recorded inputs, and unlike the SESO's on them.
+    """
+    import subprocess
+    import sys
+
+    from rlv_common.core.params import load_param_file
+    from rlv_observer.core.seso import SESO, SESOGains
+    from rlv_recorder.bag_timeseries import read_vectors
+    from rlv_recorder.core.bag_reader import BagReader
+    from ros_helpers import assert_no_processes_with
+
+    run_dir = tmp_path / 'run'
+    command = 'python examples/leso_observer.py'
+    argv = [sys.executable, '-m', 'rlv_bringup.launcher', '--duration', str(FLIGHT_S),
+            '--run-dir', str(run_dir), '--quiet', '--replace', f'outer_observer={command}',
+            '--replace', f'inner_observer={command}']
+    env = dict(os.environ, PATH=os.path.dirname(sys.executable) + os.pathsep
+               + os.environ.get('PATH', ''))
+    result = subprocess.run(argv, cwd=repo_root, env=env, capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert_no_processes_with(str(run_dir))
+    import json
+    with open(run_dir / 'summary.json', encoding='utf-8') as stream:
+        summary = json.load(stream)
+    assert summary['status'] == 'ok'
+    assert set(summary['node_graph']['replaced_nodes']) == {'outer_observer', 'inner_observer'}
+    params = load_param_file(str(run_dir / 'params.yaml'))
+    dt = params['/**']['dt']
+    steps = round(FLIGHT_S / dt)
+    assert summary['node_graph']['steps'] == steps
+    reader = BagReader(str(run_dir / 'bag'))
+    inputs = {}
+    for topic in set(OBSERVER_INPUTS['outer'] + OBSERVER_INPUTS['inner']):
+        stamps, values = read_vectors(reader, topic)
+        inputs[topic] = dict(zip((stamps // round(dt * 1e9)).tolist(), values))
+    inertia = np.array(params['inner_observer']['inertia'])
+    for loop in ('outer', 'inner'):
+        stamps, recorded = read_vectors(reader, f'/rlv/observer/{loop}/estimate')
+        by_step = dict(zip((stamps // round(dt * 1e9)).tolist(), recorded))
+        assert sorted(by_step)[:steps] == list(range(steps)), loop  # one per step from 0
+        np.testing.assert_array_equal(by_step[0], 0.0)
+        flown = np.array([by_step[k] for k in range(1, steps)])
+        ours = _recompute(_linear_eso(leso.DEFAULT_BANDWIDTH), loop, inputs, steps - 1, dt,
+                          inertia)
+        np.testing.assert_allclose(flown, ours, rtol=0.0, atol=RECOMPUTE_TOLERANCE)
+        seso = SESO(SESOGains.from_params(params[f'{loop}_observer']))
+        seso_estimates = _recompute(seso, loop, inputs, steps - 1, dt, inertia)
+        assert np.max(np.abs(flown - seso_estimates)) > 1e3 * RECOMPUTE_TOLERANCE, loop
+    log = (run_dir / 'logs' / 'inner_observer.log').read_text()
+    assert 'last step' in log, log
