@@ -55,6 +55,8 @@ RECORDER_READY_TIMEOUT = 30.0  # s
 END_GRACE = {'lockstep': 10.0, 'realtime': 1.5}  # s for the others after the plant's end
 STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
 CLOCK_DECIMATION = 10  # /clock every 10 steps = 10 Hz sim (docs/node-graph.md)
+EXIT_STALLED = 3  # a node's exit code when its inputs stopped (rlv_common.node_main)
+STALL_GRACE = 2.0  # s: > the 0.25 s watchdog period of every node, with margin for load
 
 
 def node_specs(observer, mode):
@@ -189,6 +191,7 @@ class GraphRun:
         self.procs = []
         self.progress = None
         self.failure = None
+        self.other_failures = []
         self.wall = None
         self.total_wall = None
         self._interrupt = None
@@ -267,7 +270,7 @@ class GraphRun:
             for proc in self.procs:
                 code = proc.poll()
                 if code not in (None, 0):
-                    self.failure = self._describe_failure(proc, code)
+                    self.failure, *self.other_failures = self._describe_failures(proc, code)
                     return
                 if code == 0 and proc.name == topics.RECORDER:
                     self.failure = 'the recorder exited before the end of the flight'
@@ -307,6 +310,22 @@ class GraphRun:
         print(f'run_sim: t = {t_sim:8.2f} s / {steps * self.spec.dt:g} s '
               f'({100.0 * rows / steps:5.1f} %)  wall {wall:7.1f} s  RTF {rtf:6.2f}x',
               file=sys.stderr, flush=True)
+
+    def _describe_failures(self, first, code):
+        """The first failure, and after a stall the others' too (they name what they miss).
+
+        Every node's stall watchdog fires within about one period of the others, and the
+        node that waits for the missing topic (often not the first to fail) names it.
+        """
+        failed = {first.name: self._describe_failure(first, code)}
+        deadline = time.monotonic() + (STALL_GRACE if code == EXIT_STALLED else 0.0)
+        while time.monotonic() < deadline:
+            time.sleep(0.05)
+            for proc in self.procs:
+                other = proc.poll()
+                if other not in (None, 0) and proc.name not in failed:
+                    failed[proc.name] = self._describe_failure(proc, other)
+        return list(failed.values())
 
     def _describe_failure(self, proc, code):
         how = f'was killed by {signal.Signals(-code).name}' if code < 0 else \
@@ -500,7 +519,8 @@ def execute(run, bag_dir):
     finally:
         run.stop()
     if run.failure:
-        run.failure = replacements.blame(run.failure, args.replacements)
+        run.failure = replacements.blame([run.failure, *run.other_failures],
+                                         args.replacements)
         _error(run.failure)
         code = EXIT_RUN_FAILED
     return report(run, rows_path, latency_path, bag_dir, code)

@@ -98,16 +98,19 @@ def external_instructions(replacements, params_file, domain_id, startup_timeout)
     return lines
 
 
-def blame(failure, replacements):
-    """``failure`` with the replaced or external nodes it involves named first.
+def blame(failures, replacements):
+    """The first of ``failures`` (descriptions, first first), led by the replaced or external
+    node it involves, else by the first description that involves one.
 
-    A node is involved when the failure names it (it died, it is not in the graph) or one of
-    the topics it publishes (a consumer stalled waiting for it, the plant found no publisher).
+    A node is involved when a description names it (it died, it is not in the graph) or one
+    of the topics it publishes (a consumer stalled waiting for it, the plant found no
+    publisher).
     """
-    involved = [(name, label) for name, label in replacements.labels().items()
-                if name in failure or any(topic in failure for topic in
-                                          topics.published_by(name))]
-    if not involved:
-        return failure
-    names = '; '.join(f'node {name} ({label})' for name, label in involved)
-    return f'{names} died, never came up or stopped publishing: {failure}'
+    for failure in failures:
+        involved = [f'node {name} ({label})' for name, label in replacements.labels().items()
+                    if name in failure or any(topic in failure for topic in
+                                              topics.published_by(name))]
+        if involved:
+            return (f'{"; ".join(involved)} died, never came up or stopped publishing: '
+                    f'{failure}')
+    return failures[0]
