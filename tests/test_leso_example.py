@@ -101,24 +101,44 @@ def _disturbance(loop, t):
     return AMPLITUDE[loop] * np.sin(FREQUENCY * t + np.array([0.3, 0.5, 1.0]))
 
 
+# Known signals of the open-loop flight (smooth, of the size seen in the closed loop).
+def _omega(t):
+    return np.array([0.05 * np.sin(0.7 * t), 0.02 * np.cos(0.4 * t), 0.03 * np.sin(0.5 * t)])
+
+
+def _psi(t):
+    return 0.1 * np.sin(0.2 * t)
+
+
+def _command(t):
+    return np.array([0.9 + 0.01 * t, 0.0, math.pi - 0.02 * t])
+
+
+COMMAND_RATE = np.array([0.01, 0.0, -0.02])
+
+
+def _torque(t):
+    return np.array([1e4 * np.sin(t), 5e4 * np.cos(0.5 * t), 0.0])
+
+
+def _rate_command(t):
+    return np.array([0.01 * np.sin(t), 0.0, 0.02 * np.cos(t)])
+
+
+def _rate_command_rate(t):
+    return np.array([0.01 * np.cos(t), 0.0, -0.02 * np.sin(t)])
+
+
 def _fly(leso, loop, duration=10.0, substeps=10):
     """Open loop on eq. (3) (RK4, dt / substeps): returns t_k and estimate_k - D(t_k)."""
-    omega_of = lambda t: np.array([0.05 * np.sin(0.7 * t), 0.02 * np.cos(0.4 * t),  # noqa
-                                   0.03 * np.sin(0.5 * t)])
-    psi_of = lambda t: 0.1 * np.sin(0.2 * t)  # noqa: E731
-    command_of = lambda t: np.array([0.9 + 0.01 * t, 0.0, math.pi - 0.02 * t])  # noqa
-    command_rate = np.array([0.01, 0.0, -0.02])
-    torque_of = lambda t: np.array([1e4 * np.sin(t), 5e4 * np.cos(0.5 * t), 0.0])  # noqa
-    rate_command_of = lambda t: np.array([0.01 * np.sin(t), 0.0, 0.02 * np.cos(t)])  # noqa
-    rate_command_rate_of = lambda t: np.array([0.01 * np.cos(t), 0.0, -0.02 * np.sin(t)])  # noqa
     if loop == 'outer':
         def rate(t, attitude):
-            r_matrix = com_model.attitude_kinematics_matrix(*attitude, psi_of(t))
-            return r_matrix @ omega_of(t) + _disturbance(loop, t)
+            r_matrix = com_model.attitude_kinematics_matrix(*attitude, _psi(t))
+            return r_matrix @ _omega(t) + _disturbance(loop, t)
         state = np.array([0.9, -0.03, math.pi - 0.01])
     else:
         def rate(t, omega):
-            return com_model.inner_model_rate(INERTIA, omega, torque_of(t)) \
+            return com_model.inner_model_rate(INERTIA, omega, _torque(t)) \
                 + _disturbance(loop, t)
         state = np.array([0.01, -0.02, 0.005])
     eso = leso.LinearESO(leso.DEFAULT_BANDWIDTH)
@@ -129,11 +149,11 @@ def _fly(leso, loop, duration=10.0, substeps=10):
         times.append(t)
         errors.append(estimate - _disturbance(loop, t))
         if loop == 'outer':
-            signals = leso.outer_signals(state, omega_of(t), np.array([0.0, psi_of(t), 0.0]),
-                                         command_of(t), command_rate)
+            signals = leso.outer_signals(state, _omega(t), np.array([0.0, _psi(t), 0.0]),
+                                         _command(t), COMMAND_RATE)
         else:
-            signals = leso.inner_signals(state, rate_command_of(t), rate_command_rate_of(t),
-                                         torque_of(t), INERTIA)
+            signals = leso.inner_signals(state, _rate_command(t), _rate_command_rate(t),
+                                         _torque(t), INERTIA)
         estimate = eso.update(*signals, DT).copy()
         for j in range(substeps):
             state = _rk4(rate, t + j * DT / substeps, state, DT / substeps)

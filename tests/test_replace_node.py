@@ -60,7 +60,7 @@ def test_failing_replacement_is_named_and_the_run_fails(tmp_path, ros_domain_id,
     run_dir = tmp_path / 'run'
     result = _run(run_dir, '--replace', f'{node}={command}', repo_root=repo_root)
     assert result.returncode == 1, result.stderr
-    error = [line for line in result.stderr.splitlines() if 'run_sim: error:' in line][0]
+    error = next(line for line in result.stderr.splitlines() if 'run_sim: error:' in line)
     assert f'node {node} (replaced by `' in error and why in error, error
     assert (run_dir / 'logs' / f'{node}.log').exists()
 

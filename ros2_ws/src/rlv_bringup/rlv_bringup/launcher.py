@@ -133,12 +133,13 @@ def node_argv(module, node_name, params_file, extra=(), params=None):
     return argv
 
 
-def graph_argvs(specs, params_file, replaced=replacements.Replacements()):
+def graph_argvs(specs, params_file, replaced=None):
     """``[(node_name, argv)]`` of the processes to start for ``specs`` (`node_specs`).
 
     A replaced node runs its user's command plus `replacements.ros_args`; an external node
     is left out (started elsewhere, docs/node-contract.md).
     """
+    replaced = replaced or replacements.Replacements()
     argvs = []
     for name, module, extra, params in specs:
         if name in replaced.commands:

@@ -91,10 +91,10 @@ def external_instructions(replacements, params_file, domain_id, startup_timeout)
     """Lines telling the user how to start each external node (printed before the graph)."""
     lines = []
     for name in replacements.external:
-        lines += [f'external node {name}: start it within {startup_timeout:g} s in ROS '
-                  f'domain {domain_id} (loopback only), as:',
-                  f'  ROS_DOMAIN_ID={domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST '
-                  f'<your command> {shlex.join(ros_args(name, params_file))}']
+        lines += [(f'external node {name}: start it within {startup_timeout:g} s in ROS '
+                   f'domain {domain_id} (loopback only), as:'),
+                  (f'  ROS_DOMAIN_ID={domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST '
+                   f'<your command> {shlex.join(ros_args(name, params_file))}')]
     return lines
 
 
