@@ -9,8 +9,11 @@ estimate must follow the disturbance within the bound derived from the LESO's fr
 response.
 """
 import importlib.util
+import json
 import math
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -24,12 +27,23 @@ DT = 0.01
 INERTIA = np.array([56241.0, 1.0e6, 985392.0])
 
 
-@pytest.fixture(scope='module')
-def leso():
+def load_example():
+    """examples/leso_observer.py as a module (it is a script, not a package)."""
     spec = importlib.util.spec_from_file_location('leso_observer', EXAMPLE)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+@pytest.fixture(scope='module')
+def leso():
+    return load_example()
+
+
+def env_with_venv_path():
+    """This environment with the venv's bin first on PATH (``python`` in a COMMAND)."""
+    return dict(os.environ, PATH=os.path.dirname(sys.executable) + os.pathsep
+                + os.environ.get('PATH', ''))
 
 
 def test_the_example_imports_nothing_of_the_project():
@@ -190,7 +204,7 @@ OBSERVER_INPUTS = {
 }
 
 
-def _recompute(observer, loop, inputs, steps, dt, inertia):
+def recompute(observer, loop, inputs, steps, dt, inertia):
     """Estimates of steps 1..steps from the recorded inputs of steps 0..steps-1 (project code)."""
     from rlv_observer.core import loops
     estimates = []
@@ -203,7 +217,7 @@ def _recompute(observer, loop, inputs, steps, dt, inertia):
     return np.array(estimates)
 
 
-def _linear_eso(bandwidth):
+def project_leso(bandwidth):
     """The LESO built on the project's observer base: E-linear corrections (Gao 2003)."""
     from rlv_observer.core.eso import ExtendedStateObserver
 
@@ -220,9 +234,6 @@ def test_graph_flies_with_the_example_in_place_of_both_observers(tmp_path, ros_d
     recorded estimates are the LESO's: equal to a LESO recomputed offline with the project's
     observer base and loop adapters from the recorded inputs, and unlike the SESO's on them.
     """
-    import subprocess
-    import sys
-
     from rlv_common.core.params import load_param_file
     from rlv_observer.core.seso import SESO, SESOGains
     from rlv_recorder.bag_timeseries import read_vectors
@@ -234,13 +245,10 @@ def test_graph_flies_with_the_example_in_place_of_both_observers(tmp_path, ros_d
     argv = [sys.executable, '-m', 'rlv_bringup.launcher', '--duration', str(FLIGHT_S),
             '--run-dir', str(run_dir), '--quiet', '--replace', f'outer_observer={command}',
             '--replace', f'inner_observer={command}']
-    env = dict(os.environ, PATH=os.path.dirname(sys.executable) + os.pathsep
-               + os.environ.get('PATH', ''))
-    result = subprocess.run(argv, cwd=repo_root, env=env, capture_output=True, text=True,
-                            timeout=300)
+    result = subprocess.run(argv, cwd=repo_root, env=env_with_venv_path(),
+                            capture_output=True, text=True, timeout=300, check=False)
     assert result.returncode == 0, result.stderr
     assert_no_processes_with(str(run_dir))
-    import json
     with open(run_dir / 'summary.json', encoding='utf-8') as stream:
         summary = json.load(stream)
     assert summary['status'] == 'ok'
@@ -261,11 +269,11 @@ def test_graph_flies_with_the_example_in_place_of_both_observers(tmp_path, ros_d
         assert sorted(by_step)[:steps] == list(range(steps)), loop  # one per step from 0
         np.testing.assert_array_equal(by_step[0], 0.0)
         flown = np.array([by_step[k] for k in range(1, steps)])
-        ours = _recompute(_linear_eso(leso.DEFAULT_BANDWIDTH), loop, inputs, steps - 1, dt,
+        ours = recompute(project_leso(leso.DEFAULT_BANDWIDTH), loop, inputs, steps - 1, dt,
                           inertia)
         np.testing.assert_allclose(flown, ours, rtol=0.0, atol=RECOMPUTE_TOLERANCE)
         seso = SESO(SESOGains.from_params(params[f'{loop}_observer']))
-        seso_estimates = _recompute(seso, loop, inputs, steps - 1, dt, inertia)
+        seso_estimates = recompute(seso, loop, inputs, steps - 1, dt, inertia)
         assert np.max(np.abs(flown - seso_estimates)) > 1e3 * RECOMPUTE_TOLERANCE, loop
     log = (run_dir / 'logs' / 'inner_observer.log').read_text()
     assert 'last step' in log, log
