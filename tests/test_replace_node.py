@@ -107,6 +107,7 @@ def test_external_node_started_with_the_printed_command_completes_the_flight(
         summary = json.load(stream)
     assert summary['status'] == 'ok'
     assert summary['node_graph']['replaced_nodes'] == {'outer_observer': 'external'}
+    assert summary['node_graph']['processes'] == 6  # the launcher's: the graph less one
     assert not (run_dir / 'logs' / 'outer_observer.log').exists()  # nothing was started
     assert_no_processes_with(str(run_dir))
 

@@ -561,7 +561,8 @@ def report(run, rows_path, latency_path, bag_dir, code):
     steps = len(series)
     summary['node_graph'] = {
         'mode': args.mode, 'composed': bool(args.composed),
-        'processes': 1 if args.composed else len(node_specs(spec.observer, args.mode)),
+        'processes': 1 if args.composed else len(node_specs(spec.observer, args.mode))
+        - len(args.replacements.external),
         'recorded_to': bag_dir, 'run_dir': run.run_dir, 'steps': steps,
         'steps_per_s': steps / wall if wall and wall > 0 else None,
         'wall_with_startup_s': run.total_wall,
