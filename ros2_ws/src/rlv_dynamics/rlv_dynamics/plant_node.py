@@ -1,6 +1,6 @@
 """Plant simulator node (``rlv_plant``): the 6-DOF truth model on the node graph.
 
-Lockstep (default, design notes sec. 4): the plant owns simulated time. It publishes
+Lockstep (default, docs/node-graph.md): the plant owns simulated time. It publishes
 ``/clock`` and the state of step k (stamped t_k = k dt), waits for the torque stamped t_k,
 publishes the truth lumped terms of step k, integrates to k+1 (RK4, torque held) and
 publishes the next state. It starts only when every expected node is in the graph and every
@@ -65,7 +65,7 @@ class PlantNode(GraphNode):
         super().__init__(node_name, **kwargs)
         self._declare_graph_parameters()
         from rlv_dynamics.core import plant as plant_core
-        flat = declare_core_parameters(self, getattr(plant_core, 'PARAMETER_DEFAULTS', None))
+        flat = declare_core_parameters(self, plant_core.PARAMETER_DEFAULTS)
         config = build_core(self, plant_core.PlantConfig.from_params, flat, 'plant model')
         self.plant = build_core(self, plant_core.RLVPlant, config, 'plant model')
         self.k = 0
