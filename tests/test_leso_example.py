@@ -17,7 +17,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from rlv_common.core import com_model
 
 EXAMPLE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
@@ -236,7 +235,7 @@ def test_graph_flies_with_the_example_in_place_of_both_observers(tmp_path, ros_d
     """
     from rlv_common.core.params import load_param_file
     from rlv_observer.core.seso import SESO, SESOGains
-    from rlv_recorder.bag_timeseries import read_vectors
+    from rlv_analysis.bag_timeseries import read_vectors
     from rlv_recorder.core.bag_reader import BagReader
     from ros_helpers import assert_no_processes_with
 

@@ -10,14 +10,12 @@ With real launcher runs over DDS on loopback (short flights, short timeouts):
 """
 import json
 import os
-import re
 import shlex
 import subprocess
 import sys
 import threading
 
 import pytest
-
 from ros_helpers import assert_no_processes_with
 
 STARTUP_S, STALL_S = 8.0, 4.0
@@ -85,11 +83,16 @@ def test_external_node_started_with_the_printed_command_completes_the_flight(
     external = None
     try:
         assert printed.wait(60.0), ''.join(lines)
-        domain = re.search(r'ROS_DOMAIN_ID=(\d+)', lines[-1]).group(1)
-        ros_args = shlex.split(lines[-1].split('<your command>', 1)[1])
+        assignments, arguments = lines[-1].split('run_sim:', 1)[1].split('<your command>', 1)
+        printed_env = dict(word.split('=', 1) for word in shlex.split(assignments))
+        ros_args = shlex.split(arguments)
         assert ros_args[:2] == ['--ros-args', '--params-file']
         assert os.path.samefile(ros_args[2], run_dir / 'params.yaml')
-        env = dict(_env(), ROS_DOMAIN_ID=domain, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        # The printed environment alone (the DDS set-up, the domain) joins the graph.
+        env = {key: value for key, value in _env().items()
+               if not key.startswith(('ROS_', 'FASTRTPS_', 'FASTDDS_', 'RMW_'))}
+        env.update(printed_env)
+        domain = printed_env['ROS_DOMAIN_ID']
         with open(tmp_path / 'external.log', 'wb') as log:
             external = subprocess.Popen(
                 [sys.executable, '-m', 'rlv_observer.observer_node', 'seso', *ros_args],

@@ -9,7 +9,6 @@ launcher's.
 import os
 
 import pytest
-
 from rlv_common import topics
 
 DOC = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs',

@@ -4,6 +4,7 @@ Usage::
 
     scripts/compare_observers.sh [--out DIR] [--duration S] [--gains paper|theory]
         [--scenarios proposed steso compared] [--replay-from proposed]
+        [--observer NAME=COMMAND ...]
 
 (a) Runs the closed loop on the node graph (``scripts/run_sim.sh``, i.e.
     ``python -m rlv_bringup.launcher``) in each scenario, recording each into
@@ -17,6 +18,13 @@ Usage::
     truth, RMS and max abs per axis, over the whole run and over ``t >= SETTLED_S``.
     The SESO replay is also checked against the estimates of the original closed loop
     (same inputs, same code: they agree to ~1e-12; `REPRODUCTION_TOLERANCE` = 1e-9).
+    ``--observer NAME=COMMAND`` (repeatable) adds an observer of the user's own
+    (docs/node-contract.md, e.g. ``leso='python examples/leso_observer.py'``): COMMAND is
+    started for each loop under ``/NAME`` exactly as the built-in observers, with
+    ``--ros-args`` (node name, namespace, the run's parameter file, ``loop``, the remapped
+    topics) appended, fed the same replayed inputs and scored the same way. The start-up
+    cost of every observer process (process start to the recorder matching its estimate
+    publisher) is reported.
 (c) Writes ``DIR/report.md``: Table 2 (``rlv_analysis.observer_siso``, the SISO test) and Table
     4 (closed-loop maxima computed from the bags) beside the paper's numbers, the open-loop
     estimate comparison, and the figures equivalent to Figs. 3-9 made from the bags
@@ -30,6 +38,9 @@ import copy
 import json
 import math
 import os
+import re
+import shlex
+import shutil
 import signal
 import subprocess
 import sys
@@ -151,12 +162,37 @@ def run_flights(out, scenarios, duration, gains, timeout):
     return codes
 
 
-def replay_params(run_params_path, target):
-    """The run's parameter file with the observer blocks also under /seso and /steso."""
+def parse_observers(items):
+    """``{name: argv}`` of the ``--observer NAME=COMMAND`` options; ValueError if invalid."""
+    commands = {}
+    for item in items or ():
+        name, sep, text = item.partition('=')
+        if not sep or not re.fullmatch(r'[a-z][a-z0-9_]*', name) or name in NAMESPACES \
+                or name in commands:
+            raise ValueError(f'--observer {item!r}: expected NAME=COMMAND with a new lower-case '
+                             f'NAME (not {", ".join(NAMESPACES)} or one given before)')
+        try:
+            argv = shlex.split(text)
+        except ValueError as err:
+            raise ValueError(f'--observer {name}: cannot split {text!r}: {err}') from None
+        if not argv or not (os.access(argv[0], os.X_OK) if os.sep in argv[0]
+                            else shutil.which(argv[0])):
+            raise ValueError(f'--observer {name}: program {argv[:1]} not found')
+        commands[name] = argv
+    return commands
+
+
+def observer_namespaces(commands=None):
+    """``{kind: namespace}``: the built-in observers, then the user's (``/NAME``)."""
+    return {**NAMESPACES, **{name: f'/{name}' for name in commands or ()}}
+
+
+def replay_params(run_params_path, target, namespaces=NAMESPACES):
+    """The run's parameter file with the observer blocks also under each namespace."""
     with open(run_params_path, encoding='utf-8') as handle:
         params = yaml.safe_load(handle)
     out = {'/**': params['/**']}
-    for ns in NAMESPACES.values():
+    for ns in namespaces.values():
         for loop in ('outer', 'inner'):
             # A copy each: the rcl YAML parser rejects YAML aliases.
             out[f'{ns}/{loop}_observer'] = copy.deepcopy(params[f'{loop}_observer'])
@@ -165,10 +201,14 @@ def replay_params(run_params_path, target):
     return target
 
 
-def observer_argv(kind, loop, params_file):
-    """An observer node under /<kind>, every topic remapped into the namespace."""
-    ns = NAMESPACES[kind]
-    argv = [sys.executable, '-m', 'rlv_observer.observer_node', kind, '--ros-args',
+def observer_argv(kind, loop, params_file, command=None):
+    """An observer node under /<kind>, every topic remapped into the namespace.
+
+    ``command``: the user's observer (``--observer``), else the built-in node ``kind``.
+    """
+    ns = observer_namespaces({kind: command} if command else None)[kind]
+    base = command or [sys.executable, '-m', 'rlv_observer.observer_node', kind]
+    argv = [*base, '--ros-args',
             '-r', f'__node:={loop}_observer', '-r', f'__ns:={ns}',
             '--params-file', params_file, '-p', f'loop:={loop}']
     for topic in INPUT_TOPICS + tuple(ESTIMATES.values()):
@@ -176,13 +216,20 @@ def observer_argv(kind, loop, params_file):
     return argv
 
 
-def replay_observers(out, source_bag, run_params, timeout):
-    """(b): replay the inputs into SESO and STESO side by side; returns the estimates bag."""
+def replay_observers(out, source_bag, run_params, timeout, commands=None, startup=None):
+    """(b): replay the inputs into every observer side by side; returns the estimates bag.
+
+    ``commands``: the user's observers (`parse_observers`). ``startup`` (a dict) receives
+    ``{'<kind> <loop>': seconds}`` from each observer's process start to the recorder
+    matching its estimate publisher.
+    """
+    commands = commands or {}
+    namespaces = observer_namespaces(commands)
     work = os.path.join(out, 'runs', 'replay_observers')
     os.makedirs(work, exist_ok=True)
-    params_file = replay_params(run_params, os.path.join(work, 'params.yaml'))
+    params_file = replay_params(run_params, os.path.join(work, 'params.yaml'), namespaces)
     bag = os.path.join(out, 'bags', 'replay_observers')
-    estimate_topics = [ns + topic for ns in NAMESPACES.values() for topic in ESTIMATES.values()]
+    estimate_topics = [ns + topic for ns in namespaces.values() for topic in ESTIMATES.values()]
     ready = os.path.join(work, 'recorder.ready')
     matched_file = os.path.join(work, 'recorder.matched.json')
     procs = []
@@ -204,11 +251,13 @@ def replay_observers(out, source_bag, run_params, timeout):
             if recorder.poll() is not None or time.monotonic() > deadline:
                 raise CompareError(f'the estimate recorder did not start (log {work})')
             time.sleep(0.05)
-        observers = [start(f'{kind}_{loop}', observer_argv(kind, loop, params_file))
-                     for kind in NAMESPACES for loop in ('outer', 'inner')]
-        # The recorder must have matched the four estimate publishers before step 0.
+        started = time.monotonic()
+        observers = [start(f'{kind}_{loop}', observer_argv(kind, loop, params_file,
+                                                           commands.get(kind)))
+                     for kind in namespaces for loop in ('outer', 'inner')]
+        # The recorder must have matched every estimate publisher before step 0.
         deadline = time.monotonic() + 30
-        while not _all_matched(matched_file, estimate_topics):
+        while not _all_matched(matched_file, estimate_topics, startup, started, namespaces):
             dead = [name for name, proc in procs if proc.poll() is not None]
             if dead:
                 raise CompareError(f'{", ".join(dead)} exited at start (logs in {work})')
@@ -218,7 +267,7 @@ def replay_observers(out, source_bag, run_params, timeout):
             time.sleep(0.1)
         replay = start('replay', [
             sys.executable, '-m', 'rlv_recorder.replay_node', source_bag,
-            '--topics', *INPUT_TOPICS, '--namespace', *NAMESPACES.values(), '--clock',
+            '--topics', *INPUT_TOPICS, '--namespace', *namespaces.values(), '--clock',
             '--as-fast-as-possible', '--sync', *estimate_topics,
             '--sync-on', '/rlv/state/attitude', '--wait-for-subscribers', '1'])
         code = replay.wait(timeout=timeout)
@@ -237,12 +286,18 @@ def replay_observers(out, source_bag, run_params, timeout):
     return bag
 
 
-def _all_matched(path, topics):
+def _all_matched(path, topics, startup=None, started=0.0, namespaces=NAMESPACES):
+    """True once every topic has a matched publisher; notes each first match in startup."""
     try:
         with open(path, encoding='utf-8') as handle:
             matched = json.load(handle)
     except (OSError, ValueError):
         return False
+    if startup is not None:
+        for kind, ns in namespaces.items():
+            for loop, topic in ESTIMATES.items():
+                if matched.get(ns + topic, 0) >= 1:
+                    startup.setdefault(f'{kind} {loop}', round(time.monotonic() - started, 3))
     return all(matched.get(topic, 0) >= 1 for topic in topics)
 
 
@@ -266,14 +321,14 @@ def error_stats(t, truth, estimate, t_from=0.0):
             'samples': int(mask.sum())}
 
 
-def score(flight_bag, estimates_bag):
+def score(flight_bag, estimates_bag, namespaces=NAMESPACES):
     """(scores dict, aligned series for the figures) of the replayed estimates."""
     flight = BagReader(flight_bag)
     estimates = BagReader(estimates_bag)
     scores, series = {}, {}
     for loop in ('outer', 'inner'):
         truth = read_vectors(flight, TRUTHS[loop])
-        for kind, ns in NAMESPACES.items():
+        for kind, ns in namespaces.items():
             topic = ns + ESTIMATES[loop]
             if topic not in estimates.topics:
                 raise CompareError(f'the replay recorded no {topic}')
@@ -295,19 +350,21 @@ def score(flight_bag, estimates_bag):
 
 
 def plot_estimates(series, path):
-    """Open-loop comparison figure: truth, SESO and STESO estimates, both loops, 3 axes."""
+    """Open-loop comparison figure: truth and every observer's estimates, both loops."""
     deg = math.degrees(1.0)
     fig, axes = plt.subplots(3, 2, figsize=(12.0, 7.5), sharex=True)
     for col, loop in enumerate(('outer', 'inner')):
-        t, truth, seso = series[(loop, 'seso')]
-        t2, _, steso = series[(loop, 'steso')]
+        t, truth, _ = series[(loop, 'seso')]
         unit = 'deg/s' if loop == 'outer' else 'deg/s$^2$'
         symbol = r'\Delta f' if loop == 'outer' else r'\Delta d'
         for row, axis in enumerate('xyz'):
             ax = axes[row, col]
             ax.plot(t, truth[:, row] * deg, 'k', lw=1.2, label='truth')
-            ax.plot(t, seso[:, row] * deg, 'C0--', lw=1.0, label='SESO')
-            ax.plot(t2, steso[:, row] * deg, 'C3:', lw=1.0, label='STESO')
+            kinds = [kind for (of_loop, kind) in series if of_loop == loop]
+            for index, kind in enumerate(kinds):
+                t_kind, _, estimate = series[(loop, kind)]
+                ax.plot(t_kind, estimate[:, row] * deg, f'C{index}',
+                        ls=('--', ':', '-.')[index % 3], lw=1.0, label=kind.upper())
             ax.set_ylabel(f'${symbol}_{axis}$ [{unit}]')
             ax.grid(True, alpha=0.3)
         axes[0, col].set_title(f'{loop} loop, identical recorded inputs')
@@ -355,7 +412,7 @@ def _fmt(value, digits=4):
     return '-' if value is None else f'{value:.{digits}g}'
 
 
-def write_report(out, args, codes, t2, t4, scores, figures, problems):
+def write_report(out, args, codes, t2, t4, scores, figures, problems, startup=None):
     """DIR/report.md."""
     lines = ['# SESO vs STESO: closed loop and identical recorded inputs', '',
              f'Generated by `scripts/compare_observers.sh` ({time.strftime("%Y-%m-%d %H:%M")}); '
@@ -404,7 +461,9 @@ def write_report(out, args, codes, t2, t4, scores, figures, problems):
               'The paper\'s "compared controller" is its ref. [1] + STESO; ours is the '
               '`compared` scenario (docs/scenarios.md).', '']
     if scores:
-        lines += ['## Open loop: SESO and STESO on identical recorded inputs', '',
+        kinds = [kind for kind, value in scores['outer'].items() if isinstance(value, dict)]
+        lines += [f'## Open loop: {", ".join(kind.upper() for kind in kinds)} on identical '
+                  'recorded inputs', '',
                   f'Inputs replayed from `bags/{args.replay_from}`; estimate minus the recorded '
                   'truth (`/rlv/truth/*`), per step.', '',
                   '| loop | observer | RMS whole | max abs whole | '
@@ -412,7 +471,8 @@ def write_report(out, args, codes, t2, t4, scores, figures, problems):
                   '|---|---|---|---|---|---|---|']
         key = f't_ge_{SETTLED_S:g}s'
         for loop in ('outer', 'inner'):
-            for kind in ('seso', 'steso'):
+            for kind in [kind for kind, value in scores[loop].items()
+                         if isinstance(value, dict)]:
                 whole, late = scores[loop][kind]['whole'], scores[loop][kind][key]
                 lines.append(
                     f'| {loop} | {kind.upper()} | {_fmt(whole and whole["rms"])} | '
@@ -425,6 +485,14 @@ def write_report(out, args, codes, t2, t4, scores, figures, problems):
                          f'|difference| = {_fmt(diff, 3)} over '
                          f'{scores[loop].get("compared_steps")} steps '
                          f'(tolerance {REPRODUCTION_TOLERANCE:g}).')
+        lines += ['']
+    if startup:
+        lines += ['## Start-up cost of each observer process', '',
+                  'Wall time from starting the process to the recorder matching its estimate '
+                  'publisher (all observers start together; machine load shared).', '',
+                  '| observer | loop | start-up [s] |', '|---|---|---|']
+        lines += [f'| {key.split()[0].upper()} | {key.split()[1]} | {value:.2f} |'
+                  for key, value in startup.items()]
         lines += ['']
     lines += ['## Figures', '']
     for title, path in figures:
@@ -453,7 +521,7 @@ def make_figures(out, runs, series):
         figures.append(('Figs. 5-6: scenarios overlaid', plots.plot_comparison(
             runs, fig_dir, name='scenarios_attitude')))
     if series:
-        figures.append(('Open loop: SESO vs STESO on identical inputs', plot_estimates(
+        figures.append(('Open loop: the observers on identical inputs', plot_estimates(
             series, os.path.join(fig_dir, 'open_loop_estimates.png'))))
     return figures
 
@@ -468,6 +536,9 @@ def build_parser():
     parser.add_argument('--scenarios', nargs='+', default=list(SCENARIOS), choices=SCENARIOS)
     parser.add_argument('--replay-from', default='proposed', choices=SCENARIOS,
                         help='flight whose inputs are replayed into both observers')
+    parser.add_argument('--observer', action='append', default=[], metavar='NAME=COMMAND',
+                        help='an observer of your own, replayed and scored beside SESO and '
+                        'STESO (docs/node-contract.md; repeatable)')
     parser.add_argument('--timeout', type=float, default=3600.0,
                         help='wall-time limit of each run and of the replay [s]')
     return parser
@@ -478,6 +549,11 @@ def main(argv=None):
     if args.replay_from not in args.scenarios:
         print('compare_observers: error: --replay-from must be one of --scenarios',
               file=sys.stderr)
+        return 2
+    try:
+        commands = parse_observers(args.observer)
+    except ValueError as err:
+        print(f'compare_observers: error: {err}', file=sys.stderr)
         return 2
     root = os.environ.get('RLV_ROOT') or os.getcwd()
     out = os.path.abspath(args.out or os.path.join(
@@ -491,16 +567,17 @@ def main(argv=None):
     problems = []
     codes = run_flights(out, args.scenarios, args.duration, args.gains, args.timeout)
     problems += [f'run_sim {n} exited {c} (runs/{n}.log)' for n, c in codes.items() if c]
-    scores, series = None, None
+    scores, series, startup = None, None, {}
     source = os.path.join(out, 'bags', args.replay_from)
     try:
-        say(f'replaying bags/{args.replay_from} into SESO and STESO side by side')
+        say(f'replaying bags/{args.replay_from} into '
+            f'{", ".join(kind.upper() for kind in observer_namespaces(commands))} side by side')
         estimates = replay_observers(out, source, os.path.join(
-            out, 'runs', args.replay_from, 'params.yaml'), args.timeout)
+            out, 'runs', args.replay_from, 'params.yaml'), args.timeout, commands, startup)
         say('scoring the replayed estimates')
-        scores, series = score(source, estimates)
+        scores, series = score(source, estimates, observer_namespaces(commands))
         with open(os.path.join(out, 'open_loop_scores.json'), 'w', encoding='utf-8') as f:
-            json.dump(scores, f, indent=2)
+            json.dump(dict(scores, startup_s=startup), f, indent=2)
     except (CompareError, BagError, OSError, subprocess.SubprocessError) as exc:
         problems.append(f'open-loop replay: {exc}')
     t2 = run_table2(out)
@@ -512,7 +589,7 @@ def main(argv=None):
             'max_abs_attitude_error_after_convergence_deg'], converged_s=s[
             'convergence_time_s']['outer']) for n, s in t4.items()}, handle, indent=2)
     figures = make_figures(out, runs, series)
-    report = write_report(out, args, codes, t2, t4, scores, figures, problems)
+    report = write_report(out, args, codes, t2, t4, scores, figures, problems, startup)
     print(f'compare_observers: wrote {report}')
     for problem in problems:
         print(f'compare_observers: problem: {problem}', file=sys.stderr)

@@ -537,12 +537,10 @@ def execute(run, bag_dir):
 
 def _announce(args, params_file):
     """Print the ROS domain (and how to start the external nodes) before anything starts."""
-    domain = os.environ.get('ROS_DOMAIN_ID', '0')
-    lines = replacements.external_instructions(args.replacements, params_file, domain,
+    lines = replacements.external_instructions(args.replacements, params_file, os.environ,
                                                args.startup_timeout)
     if lines or not args.quiet:
-        lines.insert(0, f'ROS_DOMAIN_ID={domain} (ROS_AUTOMATIC_DISCOVERY_RANGE='
-                     f'{os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")})')
+        lines.insert(0, ' '.join(replacements.dds_environment(os.environ)))
     for line in lines:
         print(f'run_sim: {line}', file=sys.stderr, flush=True)
 

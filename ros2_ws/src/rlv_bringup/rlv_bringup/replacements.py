@@ -87,13 +87,24 @@ def ros_args(node_name, params_file):
     return ['--ros-args', '--params-file', params_file, '-r', f'__node:={node_name}']
 
 
-def external_instructions(replacements, params_file, domain_id, startup_timeout):
+# What a node started elsewhere needs to join the graph: the domain and the loopback DDS set-up.
+DDS_ENVIRONMENT = ('ROS_DOMAIN_ID', 'RMW_IMPLEMENTATION', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
+                   'FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+
+
+def dds_environment(environ):
+    """``NAME=value`` words (shell-quoted) of the `DDS_ENVIRONMENT` variables that are set."""
+    return [f'{name}={shlex.quote(environ[name])}' for name in DDS_ENVIRONMENT
+            if environ.get(name)]
+
+
+def external_instructions(replacements, params_file, environ, startup_timeout):
     """Lines telling the user how to start each external node (printed before the graph)."""
     lines = []
     for name in replacements.external:
         lines += [(f'external node {name}: start it within {startup_timeout:g} s in ROS '
-                   f'domain {domain_id} (loopback only), as:'),
-                  (f'  ROS_DOMAIN_ID={domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST '
+                   f'domain {environ.get("ROS_DOMAIN_ID", "0")} (loopback only), as:'),
+                  (f'  {" ".join(dds_environment(environ))} '
                    f'<your command> {shlex.join(ros_args(name, params_file))}')]
     return lines
 
