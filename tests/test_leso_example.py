@@ -233,9 +233,9 @@ def test_graph_flies_with_the_example_in_place_of_both_observers(tmp_path, ros_d
     recorded estimates are the LESO's: equal to a LESO recomputed offline with the project's
     observer base and loop adapters from the recorded inputs, and unlike the SESO's on them.
     """
+    from rlv_analysis.bag_timeseries import read_vectors
     from rlv_common.core.params import load_param_file
     from rlv_observer.core.seso import SESO, SESOGains
-    from rlv_analysis.bag_timeseries import read_vectors
     from rlv_recorder.core.bag_reader import BagReader
     from ros_helpers import assert_no_processes_with
 
