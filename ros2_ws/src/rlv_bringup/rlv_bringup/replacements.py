@@ -82,6 +82,11 @@ def parse(replace=None, external=None):
     return Replacements(commands, tuple(name for name in external or ()))
 
 
+def published_topics(replacements):
+    """The topics the replaced and external nodes publish (their counts are not ours)."""
+    return {topic for name in replacements.labels() for topic in topics.published_by(name)}
+
+
 def ros_args(node_name, params_file):
     """The ROS arguments appended to a replacement's command (docs/node-contract.md)."""
     return ['--ros-args', '--params-file', params_file, '-r', f'__node:={node_name}']
@@ -113,14 +118,14 @@ def blame(failures, replacements):
     """The first of ``failures`` (descriptions, first first), led by the replaced or external
     node it involves, else by the first description that involves one.
 
-    A node is involved when a description names it (it died, it is not in the graph) or one
-    of the topics it publishes (a consumer stalled waiting for it, the plant found no
-    publisher).
+    A node is involved when a description names it as a node (``node NAME ...`` of the
+    launcher, ``'NAME'`` in the plant's lists of missing nodes) or names one of the topics it
+    publishes (a consumer stalled waiting for it, the plant found no publisher).
     """
     for failure in failures:
         involved = [f'node {name} ({label})' for name, label in replacements.labels().items()
-                    if name in failure or any(topic in failure for topic in
-                                              topics.published_by(name))]
+                    if f'node {name} ' in failure or f"'{name}'" in failure
+                    or any(topic in failure for topic in topics.published_by(name))]
         if involved:
             return (f'{"; ".join(involved)} died, never came up or stopped publishing: '
                     f'{failure}')
