@@ -276,3 +276,30 @@ def test_graph_flies_with_the_example_in_place_of_both_observers(tmp_path, ros_d
         assert np.max(np.abs(flown - seso_estimates)) > 1e3 * RECOMPUTE_TOLERANCE, loop
     log = (run_dir / 'logs' / 'inner_observer.log').read_text()
     assert 'last step' in log, log
+
+
+@pytest.mark.integration
+def test_graph_flies_in_real_time_with_the_example(tmp_path, ros_domain_id, repo_root):
+    """The same file serves the real-time mode: the flight completes and the recorded
+    estimates are the example's (one per stamp, increasing, on the step grid, finite)."""
+    from rlv_analysis.bag_timeseries import read_vectors
+    from rlv_common.core.params import load_param_file
+    from rlv_recorder.core.bag_reader import BagReader
+
+    run_dir = tmp_path / 'run'
+    command = 'python examples/leso_observer.py'
+    argv = [sys.executable, '-m', 'rlv_bringup.launcher', '--mode', 'realtime',
+            '--duration', str(FLIGHT_S), '--run-dir', str(run_dir), '--quiet',
+            '--replace', f'outer_observer={command}', '--replace', f'inner_observer={command}']
+    result = subprocess.run(argv, cwd=repo_root, env=env_with_venv_path(),
+                            capture_output=True, text=True, timeout=300, check=False)
+    assert result.returncode == 0, result.stderr
+    with open(run_dir / 'summary.json', encoding='utf-8') as stream:
+        summary = json.load(stream)
+    assert summary['status'] == 'ok' and summary['node_graph']['mode'] == 'realtime'
+    reader = BagReader(str(run_dir / 'bag'))
+    dt_ns = round(load_param_file(str(run_dir / 'params.yaml'))['/**']['dt'] * 1e9)
+    for loop in ('outer', 'inner'):
+        stamps, values = read_vectors(reader, f'/rlv/observer/{loop}/estimate')
+        assert len(stamps) > 1 and np.all(np.diff(stamps) > 0) and np.all(stamps % dt_ns == 0)
+        assert np.all(np.isfinite(values)) and np.any(values != 0.0)
