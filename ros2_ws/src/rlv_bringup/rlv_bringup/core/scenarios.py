@@ -36,14 +36,15 @@ import math
 import os
 import sys
 
-from rlv_bringup.core.closed_loop import make_observer
 from rlv_common.core import params as params_mod
 from rlv_controller.core import parameters as controller_parameters
 from rlv_controller.core import super_twisting
-from rlv_dynamics.core import plant as plant_mod
+from rlv_dynamics.core import plant_config
 from rlv_dynamics.core import vehicle as vehicle_mod
 from rlv_guidance.core import guidance as guidance_mod
 from rlv_observer.core import parameters as observer_parameters
+
+from rlv_bringup.core.closed_loop import make_observer
 
 PACKAGE = 'rlv_bringup'
 OBSERVERS = ('seso', 'steso')
@@ -148,9 +149,9 @@ def _maybe_float(value):
 
 
 def node_declarations():
-    """``{node_name: {key: default}}``: every key each node's core reads, declared by its package."""
+    """``{node_name: {key: default}}``: every key a node's core reads, from its package."""
     return {
-        'rlv_plant': plant_mod.PARAMETER_DEFAULTS,
+        'rlv_plant': plant_config.PARAMETER_DEFAULTS,
         'rlv_guidance': guidance_mod.PARAMETER_DEFAULTS,
         'outer_observer': observer_parameters.OUTER_OBSERVER_DEFAULTS,
         'inner_observer': observer_parameters.INNER_OBSERVER_DEFAULTS,
@@ -188,7 +189,7 @@ def check_values(params, observer, path):
     """
     builders = (
         ('rlv_plant', lambda block: vehicle_mod.load_vehicle(
-            plant_mod.PlantConfig.from_params(block).vehicle_file or None)),
+            plant_config.PlantConfig.from_params(block).vehicle_file or None)),
         ('rlv_guidance', guidance_mod.GuidanceConfig.from_params),
         ('outer_observer', lambda block: make_observer(observer, block)),
         ('inner_observer', lambda block: make_observer(observer, block)),

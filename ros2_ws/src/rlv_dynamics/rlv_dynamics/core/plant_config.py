@@ -37,6 +37,7 @@ PARAMETER_DEFAULTS = {
     'aero.pitch_trim_mode': '',              # '' = vehicle file; schedule|untrimmed|none
     'aero.untrimmed_fraction': -1.0,         # < 0 = vehicle file
     'atmosphere.extrapolation_ceiling': 100000.0,  # m
+    'atmosphere.density_scale': 1.0,         # rho = rho_US76 * scale (1 = the table itself)
     'uncertainty.inertia_scale': [1.0, 1.0, 1.0],  # J = J0 * scale (the COM keeps J0)
     'uncertainty.mass_scale': 1.0,
     'uncertainty.cl_scale': 1.0,
@@ -104,6 +105,7 @@ def _config_values(params):
         pitch_trim_mode=trim_mode,
         untrimmed_fraction=_number(p, 'aero.untrimmed_fraction'),
         extrapolation_ceiling=_number(p, 'atmosphere.extrapolation_ceiling'),
+        density_scale=_number(p, 'atmosphere.density_scale', positive=True),
         inertia_scale=_vector(p, 'uncertainty.inertia_scale', positive=True),
         mass_scale=_number(p, 'uncertainty.mass_scale', positive=True),
         aero_scales=tuple((name, _number(p, 'uncertainty.' + key))
@@ -140,6 +142,7 @@ class PlantConfig:
     pitch_trim_mode: str = _DEFAULT['pitch_trim_mode']
     untrimmed_fraction: float = _DEFAULT['untrimmed_fraction']
     extrapolation_ceiling: float = _DEFAULT['extrapolation_ceiling']
+    density_scale: float = _DEFAULT['density_scale']
     inertia_scale: tuple = _DEFAULT['inertia_scale']
     mass_scale: float = _DEFAULT['mass_scale']
     aero_scales: tuple = _DEFAULT['aero_scales']
