@@ -55,7 +55,7 @@ import time
 
 import numpy as np
 from rlv_common import topics
-from rlv_common.node_main import PUBLISH_COUNTS_ENV
+from rlv_common.node_main import EXIT_STALLED, PUBLISH_COUNTS_ENV
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
 import yaml
 
@@ -79,8 +79,7 @@ STARTUP_MARGIN = 10.0  # s past --startup-timeout: the plant's own message comes
 STALL_MARGIN = 5.0  # s past --stall-timeout: the nodes' own watchdogs report first
 STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
 RECORDER_STOP_GRACE = (30.0, 3.0, 1.0)  # the recorder drains and closes its bag first
-CLOCK_DECIMATION = 10  # /clock every 10 steps = 10 Hz sim (docs/node-graph.md)
-EXIT_STALLED = 3  # a node's exit code when its inputs stopped (rlv_common.node_main)
+CLOCK_DECIMATION = topics.CLOCK_DECIMATION
 STALL_GRACE = 2.0  # s: > the 0.25 s watchdog period of every node, with margin for load
 
 
