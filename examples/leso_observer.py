@@ -149,7 +149,7 @@ class LESONode(Node):
                 self.end(4, f'{self.inputs[slot]} step {step}: {value} not finite or off grid')
             return  # real time: hold the last good value
         if not self.started:  # the estimate of the first step exists before any update
-            self.started = True
+            self.started, self.last_progress = True, time.monotonic()  # stall clock starts
             self.publish(step, self.eso.d_hat)
         if self.mode == 'lockstep':
             if step >= self.next_step and self.pending.setdefault(
