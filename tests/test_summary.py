@@ -6,6 +6,7 @@ saturation duration, a known observer error. Tolerances are float64 round-off.
 """
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -273,3 +274,233 @@ def test_torque_after_the_transient():
     assert summary['torque']['max_abs_step_change_after_transient_Nm']['x'] == pytest.approx(
         np.abs(np.diff(m_x)).max(), abs=EXACT)
     assert summary['torque']['max_abs_after_transient_Nm']['x'] < LIMIT
+
+
+# --- Transients: overshoot after the first zero crossing, times and origins of the maxima ---
+
+def _tracking_series(t, error_deg, command_deg=None, torque=None, rate_error=None):
+    """Rows whose attitude error is ``error_deg`` (n, 3) about ``command_deg`` (n, 3), with a
+    roll-rate error ``rate_error`` (n,) [rad/s] (default none)."""
+    n = len(t)
+    rate_error = np.zeros(n) if rate_error is None else rate_error
+    if command_deg is None:
+        command_deg = np.tile([51.0, 0.0, 180.0], (n, 1))
+    if torque is None:
+        torque = np.zeros((n, 3))
+    command = np.radians(command_deg)
+    attitude = command + np.radians(error_deg)
+    series = TimeSeries()
+    for k in range(n):
+        row = {'t': t[k], 'wx': 0.0, 'wy': 0.0, 'wz': 0.0,
+               'omega_c_x': -rate_error[k], 'omega_c_y': 0.0, 'omega_c_z': 0.0}
+        row.update(zip(tsc.ATTITUDE_COLUMNS, attitude[k]))
+        row.update(zip(tsc.COMMAND_COLUMNS, command[k]))
+        row.update(zip(tsc.TORQUE_COLUMNS, torque[k]))
+        series.append(row)
+    return series
+
+
+def _damped_cosine(t, amplitude, tau, omega):
+    return -amplitude * np.exp(-t / tau) * np.cos(omega * t)
+
+
+def test_overshoot_of_a_damped_cosine_has_its_closed_form():
+    """e = -A exp(-t/tau) cos(w t): first zero at pi/(2w); the lobe after it peaks where
+    tan(w t) = -1/(w tau), i.e. t* = (pi - atan(1/(w tau)))/w, at
+    e(t*) = A exp(-t*/tau) w tau / sqrt(1 + (w tau)^2)."""
+    amplitude, tau, omega = 2.05, 1.0, 2.0
+    t = np.arange(3000) * DT
+    error = np.zeros((len(t), 3))
+    error[:, 1] = _damped_cosine(t, amplitude, tau, omega)
+    summary = summary_mod.summarize(_tracking_series(t, error), _scenario(), 1.0)
+    beta = summary['attitude_overshoot']['beta']
+    t_star = (math.pi - math.atan(1.0 / (omega * tau))) / omega
+    exact = amplitude * math.exp(-t_star / tau) * omega * tau / math.hypot(1.0, omega * tau)
+    # A sampled extreme is within max|e''| dt^2 / 8 of the continuous one, its time within dt.
+    sampling = amplitude * (omega + 1.0 / tau) ** 2 * DT ** 2 / 8.0 + 1e-9
+    assert beta['overshoot_deg'] == pytest.approx(exact, abs=sampling)
+    assert beta['overshoot_t_s'] == pytest.approx(t_star, abs=DT)
+    assert beta['first_peak_deg'] == pytest.approx(-amplitude, abs=1e-9)
+    assert beta['overshoot_ratio'] == pytest.approx(exact / amplitude,
+                                                    abs=sampling / amplitude)
+    first_zero = math.pi / (2.0 * omega)
+    assert first_zero <= beta['first_zero_crossing_s'] < first_zero + DT
+    # Settling: the sample after the last one outside 0.1 deg (the run ends well inside).
+    outside = np.flatnonzero(np.abs(error[:, 1]) > summary_mod.OUTER_BAND_DEG)
+    assert beta['settling_time_s'] == pytest.approx(t[outside[-1] + 1], abs=1e-12)
+
+
+def test_a_decay_that_never_crosses_zero_has_no_overshoot():
+    """e = A exp(-t/tau) > 0: overshoot 0, no crossing, settled at tau ln(A / 0.1 deg)."""
+    amplitude, tau = 1.0, 0.5
+    t = np.arange(1500) * DT
+    error = np.zeros((len(t), 3))
+    error[:, 0] = amplitude * np.exp(-t / tau)
+    summary = summary_mod.summarize(_tracking_series(t, error), _scenario(), 1.0)
+    alpha = summary['attitude_overshoot']['alpha']
+    assert alpha['overshoot_deg'] == 0.0 and alpha['overshoot_ratio'] == 0.0
+    assert alpha['first_zero_crossing_s'] is None and alpha['overshoot_t_s'] is None
+    assert alpha['first_peak_deg'] == pytest.approx(amplitude, abs=1e-12)
+    entry = tau * math.log(amplitude / summary_mod.OUTER_BAND_DEG)
+    assert alpha['settling_time_s'] == pytest.approx(math.ceil(entry / DT - 1e-9) * DT,
+                                                     abs=1e-9)
+    # An axis that never leaves the band: no first peak, settled from the start.
+    beta = summary['attitude_overshoot']['beta']
+    assert beta['overshoot_deg'] == 0.0 and beta['first_peak_deg'] is None
+    assert beta['settling_time_s'] == 0.0
+
+
+def test_sub_band_noise_before_the_excursion_does_not_set_the_sign():
+    """An error that starts at +0.01 deg (inside the band), then swings to -1 and back
+    through zero to +0.5 deg: the reference sign is the swing's, the overshoot +0.5."""
+    t = np.arange(2000) * DT
+    swing = np.where(t < 1.0, -np.sin(math.pi * t), 0.5 * np.sin(math.pi * (t - 1.0)))
+    swing[t >= 2.0] = 0.0
+    error = np.zeros((len(t), 3))
+    error[:, 2] = np.where(t < 0.05, 0.01, swing)
+    gamma = summary_mod.summarize(_tracking_series(t, error), _scenario(),
+                                  1.0)['attitude_overshoot']['gamma']
+    assert gamma['first_peak_deg'] == pytest.approx(-1.0, abs=1e-12)
+    assert gamma['overshoot_deg'] == pytest.approx(0.5, abs=1e-12)
+    assert gamma['overshoot_t_s'] == pytest.approx(1.5, abs=1e-9)
+    assert gamma['overshoot_ratio'] == pytest.approx(0.5, abs=1e-12)
+    assert 1.0 < gamma['first_zero_crossing_s'] <= 1.0 + DT + 1e-9
+
+
+def test_a_later_excursion_is_not_the_transient_overshoot():
+    """After the axis has settled, a manoeuvre error of either sign is not an overshoot."""
+    t = np.arange(4000) * DT
+    error = np.zeros((len(t), 3))
+    error[:, 1] = -2.0 * np.exp(-t / 0.3)
+    error[(t > 20.0) & (t < 21.0), 1] = 1.5           # opposite sign, long after settling
+    beta = summary_mod.summarize(_tracking_series(t, error), _scenario(),
+                                 1.0)['attitude_overshoot']['beta']
+    assert beta['overshoot_deg'] == 0.0 and beta['first_zero_crossing_s'] is None
+    assert beta['settling_time_s'] < 2.0
+
+
+def _manoeuvre_case():
+    """A roll command ramping at 10 deg/s over 20-25 s across +-180 deg (wrapped), a beta
+    initial error decaying from -2.05 deg, spikes in alpha inside and in gamma after the
+    manoeuvre, torque peaks at the start (x), inside the manoeuvre (y) and in cruise (z)."""
+    t = np.arange(5000) * DT
+    roll = 170.0 + 10.0 * np.clip(t - 20.0, 0.0, 5.0)
+    command = np.column_stack([np.full(len(t), 51.0), np.zeros(len(t)),
+                               np.degrees(summary_mod.wrap_angle(np.radians(roll)))])
+    error = np.zeros((len(t), 3))
+    error[:, 1] = -2.05 * np.exp(-t / 0.3)
+    error[np.isclose(t, 22.0), 0] = 0.5
+    error[np.isclose(t, 40.0), 2] = 0.3
+    torque = np.zeros((len(t), 3))
+    torque[t < 0.5, 0] = LIMIT
+    torque[np.isclose(t, 27.0), 1] = 2.0e5
+    torque[np.isclose(t, 33.0), 2] = -1.0e5
+    rate_error = 0.01 * np.exp(-t / 0.3)      # so that the inner loop has a transient too
+    return t, _tracking_series(t, error, command, torque, rate_error)
+
+
+def test_manoeuvre_windows_from_the_command_rate():
+    t, series = _manoeuvre_case()
+    summary = summary_mod.summarize(series, _scenario(), 1.0)
+    windows = summary['peak_origin']['manoeuvre_windows_s']
+    # Backward differences are 10 deg/s from the sample after 20 s to 25 s (the wrap at
+    # 180 deg is not a jump); the window runs on for the tail.
+    assert len(windows) == 1
+    assert windows[0][0] == pytest.approx(20.0 + DT, abs=1e-9)
+    assert windows[0][1] == pytest.approx(25.0 + summary_mod.MANOEUVRE_TAIL_S, abs=1e-9)
+    rate = summary_mod.command_rate_norm(t, series.columns_array(tsc.COMMAND_COLUMNS))
+    assert rate.max() == pytest.approx(math.radians(10.0), rel=1e-6)
+
+
+def test_each_maximum_is_timed_and_classified():
+    _, series = _manoeuvre_case()
+    summary = summary_mod.summarize(series, _scenario(), 1.0)
+    origin = summary['peak_origin']
+    end = summary['convergence']['outer']['converged_s']
+    assert origin['attitude_transient_end_s'] == end and 0.5 < end < 2.0
+    whole = origin['max_abs_attitude_error']
+    assert whole['t_s'] == pytest.approx({'alpha': 22.0, 'beta': 0.0, 'gamma': 40.0},
+                                         abs=1e-9)
+    assert whole['origin'] == {'alpha': 'manoeuvre', 'beta': 'initial_transient',
+                               'gamma': 'cruise'}
+    after = origin['max_abs_attitude_error_after_convergence']
+    assert after['t_s']['alpha'] == pytest.approx(22.0, abs=1e-9)
+    assert after['origin']['alpha'] == 'manoeuvre' and after['origin']['gamma'] == 'cruise'
+    # The after-convergence maximum of beta is the decay's first sample at or after `end`.
+    assert after['t_s']['beta'] == pytest.approx(end, abs=1e-9)
+    torque = origin['max_abs_torque']
+    assert origin['torque_transient_end_s'] == summary['torque']['after_transient_from_s']
+    assert torque['t_s'] == pytest.approx({'x': 0.0, 'y': 27.0, 'z': 33.0}, abs=1e-9)
+    assert torque['origin'] == {'x': 'initial_transient', 'y': 'manoeuvre', 'z': 'cruise'}
+
+
+def test_origins_without_a_converged_transient():
+    t = np.arange(300) * DT
+    error = np.full((len(t), 3), 1.0)
+    summary = summary_mod.summarize(_tracking_series(t, error), _scenario(), 1.0)
+    origin = summary['peak_origin']
+    assert set(origin['max_abs_attitude_error']['origin'].values()) == {'not_converged'}
+    assert set(origin['max_abs_attitude_error_after_convergence']['t_s'].values()) == {None}
+    assert summary_mod.peak_origin(None, 1.0, []) is None
+
+
+def test_headline_names_the_overshoot_and_the_origin():
+    t = np.arange(3000) * DT
+    error = np.zeros((len(t), 3))
+    error[:, 1] = _damped_cosine(t, 2.05, 1.0, 2.0)
+    summary = summary_mod.summarize(_tracking_series(t, error), _scenario(), 1.0)
+    line = summary_mod.overshoot_headline(summary)
+    beta = summary['attitude_overshoot']['beta']
+    assert f"beta {beta['overshoot_deg']:+.3g} ({100 * beta['overshoot_ratio']:.0f} %" in line
+    assert 'max from transient' in line and 'alpha +0 (no crossing' in line
+    assert '\n' not in line
+
+
+def test_schema_version_matches_the_documented_one(repo_root):
+    """docs/summary-schema.md states the version and every top-level field of the summary."""
+    with open(os.path.join(repo_root, 'docs', 'summary-schema.md'), encoding='utf-8') as stream:
+        text = stream.read()
+    summary = summary_mod.summarize(_synthetic(steps=50), _scenario(), 1.0)
+    assert f"| `schema_version` | {summary_mod.SCHEMA_VERSION} (" in text
+    assert summary['schema_version'] == summary_mod.SCHEMA_VERSION
+    undocumented = [key for key in summary if f'`{key}' not in text]
+    assert undocumented == []
+
+
+@pytest.fixture(scope='module')
+def short_reference_flight():
+    from rlv_bringup.core import closed_loop, scenarios
+    spec = scenarios.resolve(duration_s=20.0)
+    result = closed_loop.ClosedLoop(spec).run()
+    summary = summary_mod.summarize(result.timeseries, spec.as_dict(), result.wall_time_s,
+                                    result.status, result.message)
+    return result.timeseries, summary
+
+
+def test_reference_flight_beta_maximum_is_the_initial_transient(short_reference_flight):
+    """The flight starts at a sideslip of -2.05 deg with beta_d = 0: the whole-run beta
+    maximum is that initial error, at t = 0, and its origin is the initial transient; the
+    swing after the first zero crossing is positive and is where the error peaks after its
+    sign changes."""
+    series, summary = short_reference_flight
+    assert summary['status'] == 'ok'
+    beta_error = np.degrees(summary_mod.wrap_angle(series['beta'] - series['beta_d']))
+    assert beta_error[0] == pytest.approx(-2.05, abs=0.01)
+    origin = summary['peak_origin']['max_abs_attitude_error']
+    assert origin['t_s']['beta'] == 0.0
+    assert origin['origin']['beta'] == 'initial_transient'
+    assert summary['max_abs_attitude_error_deg']['beta'] == pytest.approx(-beta_error[0])
+    beta = summary['attitude_overshoot']['beta']
+    assert beta['first_peak_deg'] == pytest.approx(beta_error[0])
+    crossing = beta['first_zero_crossing_s']
+    assert crossing is not None and beta['overshoot_deg'] > 0.0
+    t = series['t']
+    start = int(np.flatnonzero(t == crossing)[0])
+    back = np.flatnonzero(beta_error[start:] < 0.0)
+    lobe = beta_error[start:start + (back[0] if back.size else len(t))]
+    assert beta['overshoot_deg'] == pytest.approx(lobe.max())
+    assert crossing < beta['overshoot_t_s'] < beta['settling_time_s']
+    # Every maximum before the outer loop's convergence is classified as initial transient.
+    end = summary['convergence']['outer']['converged_s']
+    for axis, when in origin['t_s'].items():
+        assert (origin['origin'][axis] == 'initial_transient') == (when < end)

@@ -7,8 +7,11 @@ in-process reference loop, or a ROS monitor node that fills a `TimeSeries` from 
 into the JSON-ready dict documented in ``docs/summary-schema.md``: peak attitude tracking
 errors (Table 4 of Mu et al. 2019), convergence times of the outer loop (attitude error,
 eq. 16) and inner loop (rate error against the rate command, eq. 19), peak body rates, peak
-torques against the actuator limit, and the observers' estimation errors against the true
-lumped terms Delta f, Delta d of eq. (3).
+torques against the actuator limit, the observers' estimation errors against the true
+lumped terms Delta f, Delta d of eq. (3), and the shape of the initial transient: per attitude
+axis the signed overshoot after the first zero crossing of the tracking error, the time of
+every maximum, and whether each maximum comes from the initial transient, a manoeuvre of the
+attitude command or cruise (`attitude_overshoot`, `peak_origin`).
 
 Every figure is computed from the stored columns only, so two runs with equal time series
 have equal summaries. Degrees appear only in the output (keys ending in ``_deg``/``_deg_s``).
@@ -21,7 +24,8 @@ import numpy as np
 
 from rlv_bringup.core import timeseries as tsc
 
-SCHEMA_VERSION = 1
+# Incremented whenever a field is added, removed or changes meaning (docs/summary-schema.md).
+SCHEMA_VERSION = 2
 
 # Convergence bands (docs/summary-schema.md). Chosen once from the quantities' scales, not
 # from the paper's results: 0.1 deg on the attitude error norm (the paper's Table 4 errors
@@ -36,6 +40,16 @@ CONVERGENCE_HOLD_S = 5.0
 PEAK_FRACTION = 0.1
 # A torque sample is saturated when |M| >= (1 - SATURATION_RTOL) * limit.
 SATURATION_RTOL = 1e-9
+# Manoeuvre windows (docs/summary-schema.md, "Where each maximum comes from"): the attitude
+# command moves faster than MANOEUVRE_RATE_DEG_S (the 2-norm of its backward difference; the
+# alpha schedule alone stays below 0.13 deg/s, a bank reversal drives the roll command at
+# ~10 deg/s), each window extended by MANOEUVRE_TAIL_S for the loops to catch up.
+MANOEUVRE_RATE_DEG_S = 1.0
+MANOEUVRE_TAIL_S = 5.0
+ORIGIN_TRANSIENT = 'initial_transient'
+ORIGIN_MANOEUVRE = 'manoeuvre'
+ORIGIN_CRUISE = 'cruise'
+ORIGIN_NOT_CONVERGED = 'not_converged'
 AXES_ATTITUDE = ('alpha', 'beta', 'gamma')
 AXES_RATE = ('wx', 'wy', 'wz')
 AXES_XYZ = ('x', 'y', 'z')
@@ -89,6 +103,13 @@ def wrap_angle(angle):
     return np.mod(np.asarray(angle) + math.pi, 2.0 * math.pi) - math.pi
 
 
+def _true_runs(mask):
+    """Start and end indices (both inclusive) of every run of consecutive True in ``mask``."""
+    padded = np.concatenate(([False], np.asarray(mask, dtype=bool), [False]))
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    return edges[0::2], edges[1::2] - 1
+
+
 def convergence_time(t, error_norm, band, hold_s=CONVERGENCE_HOLD_S):
     """First time from which ``error_norm`` stays within ``band`` for at least ``hold_s``.
 
@@ -112,11 +133,7 @@ def convergence_time(t, error_norm, band, hold_s=CONVERGENCE_HOLD_S):
     inside = np.isfinite(error_norm) & (error_norm <= band)
     if not inside.any():
         return None
-    # Start and end indices of every run of consecutive in-band samples.
-    padded = np.concatenate(([False], inside, [False]))
-    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    starts, ends = edges[0::2], edges[1::2] - 1
-    for start, end in zip(starts, ends):
+    for start, end in zip(*_true_runs(inside)):
         if t[end] - t[start] >= hold_s - 1e-9:
             return float(t[start])
     return None
@@ -235,6 +252,184 @@ def transient_end(outer, inner):
     return None if any(v is None for v in times) else float(max(times))
 
 
+def first_crossing_overshoot(t, error, band, hold_s=CONVERGENCE_HOLD_S):
+    """Signed overshoot of one axis' tracking error after its first zero crossing.
+
+    The transient is the stretch before the axis settles (``settling_time_s`` =
+    `convergence_time` of ``|error|`` with ``band`` and ``hold_s``; the whole run if it never
+    settles). Its reference sign is that of the first sample outside ``band`` (smaller
+    errors are below the figure's resolution: noise, a residual of the initial condition).
+    The first zero crossing is the first later sample of the opposite sign; the overshoot is
+    the signed extreme of the error from that sample until the sign returns or the
+    transient ends.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s], increasing.
+    error : ndarray, shape (n,)
+        Tracking error of one axis (any unit; the results are in that unit).
+    band : float
+        Settling band and resolution, same unit as ``error``.
+    hold_s : float
+        Time the error must stay within ``band`` to count as settled [s].
+
+    Returns
+    -------
+    dict
+        ``first_peak`` (signed extreme before the crossing, or over the transient when there
+        is none), ``first_zero_crossing_s``, ``overshoot`` (signed; 0.0 without a crossing),
+        ``overshoot_t_s``, ``overshoot_ratio`` = ``|overshoot| / |first_peak|``,
+        ``settling_time_s``. Without any sample outside the band in the transient:
+        ``overshoot`` 0.0, the others ``None`` except ``settling_time_s``.
+    """
+    error = np.asarray(error, dtype=float)
+    settling = convergence_time(t, np.abs(error), band, hold_s) if len(t) else None
+    block = {'first_peak': None, 'first_zero_crossing_s': None, 'overshoot': 0.0,
+             'overshoot_t_s': None, 'overshoot_ratio': None, 'settling_time_s': settling}
+    end = len(t) if settling is None else int(np.searchsorted(t, settling))
+    transient = error[:end]
+    outside = np.flatnonzero(np.abs(transient) > band)     # NaN compares False: skipped
+    if outside.size == 0:
+        return block
+    sign = math.copysign(1.0, transient[outside[0]])
+    crossed = np.flatnonzero(sign * transient[outside[0]:] < 0.0)
+    if crossed.size == 0:
+        block['first_peak'] = _float_or_none(_signed_peak(transient[:, None])[0])
+        block['overshoot_ratio'] = 0.0
+        return block
+    crossing = outside[0] + int(crossed[0])
+    returned = np.flatnonzero(sign * transient[crossing:] > 0.0)
+    lobe_end = crossing + int(returned[0]) if returned.size else end
+    first_peak = float(_signed_peak(transient[:crossing, None])[0])
+    lobe = transient[crossing:lobe_end]
+    k_extreme = crossing + int(np.argmax(np.where(np.isfinite(lobe), np.abs(lobe), -np.inf)))
+    block.update(first_peak=first_peak, first_zero_crossing_s=float(t[crossing]),
+                 overshoot=float(error[k_extreme]), overshoot_t_s=float(t[k_extreme]),
+                 overshoot_ratio=abs(float(error[k_extreme])) / abs(first_peak))
+    return block
+
+
+def _overshoot_block(t, attitude_error_deg):
+    block = {'band_deg': OUTER_BAND_DEG, 'hold_s': CONVERGENCE_HOLD_S}
+    for j, name in enumerate(AXES_ATTITUDE):
+        axis = first_crossing_overshoot(t, attitude_error_deg[:, j], OUTER_BAND_DEG)
+        block[name] = {
+            'first_peak_deg': axis['first_peak'],
+            'first_zero_crossing_s': axis['first_zero_crossing_s'],
+            'overshoot_deg': axis['overshoot'],
+            'overshoot_t_s': axis['overshoot_t_s'],
+            'overshoot_ratio': axis['overshoot_ratio'],
+            'settling_time_s': axis['settling_time_s'],
+        }
+    return block
+
+
+def command_rate_norm(t, command):
+    """2-norm of the backward difference of the attitude command [rad/s] (0 at the first row).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s], increasing.
+    command : ndarray, shape (n, 3)
+        Attitude command Omega_d [rad]; differences are wrapped to [-pi, pi).
+    """
+    rate = np.zeros(len(t))
+    if len(t) > 1:
+        step = wrap_angle(np.diff(command, axis=0)) / np.diff(t)[:, None]
+        rate[1:] = np.linalg.norm(step, axis=1)
+    return rate
+
+
+def manoeuvre_windows(t, command, rate_threshold=math.radians(MANOEUVRE_RATE_DEG_S),
+                      tail_s=MANOEUVRE_TAIL_S):
+    """Time windows in which the attitude command manoeuvres.
+
+    A window runs from the first to the last sample of a stretch where `command_rate_norm`
+    exceeds ``rate_threshold`` [rad/s], extended by ``tail_s`` [s] (clipped to the run);
+    overlapping windows are merged.
+
+    Returns
+    -------
+    list of [float, float]
+        ``[start_s, end_s]`` per window, in time order.
+    """
+    fast = command_rate_norm(t, command) > rate_threshold    # NaN compares False
+    windows = []
+    for start, end in zip(*_true_runs(fast)):
+        begin, finish = float(t[start]), min(float(t[end]) + tail_s, float(t[-1]))
+        if windows and begin <= windows[-1][1]:
+            windows[-1][1] = max(windows[-1][1], finish)
+        else:
+            windows.append([begin, finish])
+    return windows
+
+
+def peak_origin(t_peak, transient_end_s, windows):
+    """Where a maximum at ``t_peak`` [s] comes from.
+
+    ``'initial_transient'`` before ``transient_end_s``; else ``'manoeuvre'`` inside one of
+    ``windows`` (see `manoeuvre_windows`); else ``'cruise'``. ``'not_converged'`` when the
+    transient never ended (``transient_end_s`` is None); None without a peak.
+    """
+    if t_peak is None:
+        return None
+    if transient_end_s is None:
+        return ORIGIN_NOT_CONVERGED
+    if t_peak < transient_end_s:
+        return ORIGIN_TRANSIENT
+    if any(start <= t_peak <= end for start, end in windows):
+        return ORIGIN_MANOEUVRE
+    return ORIGIN_CRUISE
+
+
+def _peak_times(t, array):
+    """Per column the time of the max |x| (the first one; NaN-aware); None without a value."""
+    times = []
+    for j in range(array.shape[1]):
+        column = np.abs(array[:, j])
+        finite = np.isfinite(column)
+        times.append(float(t[np.argmax(np.where(finite, column, -np.inf))])
+                     if finite.any() else None)
+    return times
+
+
+def _timed_peaks(t, array, mask, transient_end_s, windows, names):
+    """``{'t_s': {axis: ..}, 'origin': {axis: ..}}`` of the per-axis max |x| over ``mask``."""
+    if mask.any():
+        times = _peak_times(t[mask], array[mask])
+    else:
+        times = [None] * len(names)
+    return {'t_s': dict(zip(names, times)),
+            'origin': {name: peak_origin(when, transient_end_s, windows)
+                       for name, when in zip(names, times)}}
+
+
+def _peak_origin_block(t, attitude_error, torque, outer_end_s, torque_end_s, windows):
+    """Times and origins of the Table 4 maxima and the peak torques (docs/summary-schema.md)."""
+    everywhere = np.ones(len(t), dtype=bool)
+
+    def after(start_s):
+        return t >= start_s if start_s is not None else np.zeros(len(t), dtype=bool)
+
+    return {
+        'manoeuvre_rate_threshold_deg_s': MANOEUVRE_RATE_DEG_S,
+        'manoeuvre_tail_s': MANOEUVRE_TAIL_S,
+        'manoeuvre_windows_s': windows,
+        'attitude_transient_end_s': outer_end_s,
+        'torque_transient_end_s': torque_end_s,
+        'max_abs_attitude_error': _timed_peaks(t, attitude_error, everywhere, outer_end_s,
+                                               windows, AXES_ATTITUDE),
+        'max_abs_attitude_error_after_convergence': _timed_peaks(
+            t, attitude_error, after(outer_end_s), outer_end_s, windows, AXES_ATTITUDE),
+        'max_abs_torque': _timed_peaks(t, torque, everywhere, torque_end_s, windows,
+                                       AXES_XYZ),
+        'max_abs_torque_after_transient': _timed_peaks(
+            t, torque, after(torque_end_s), torque_end_s, windows, AXES_XYZ),
+    }
+
+
 def _torque_block(series, t, torque_limit, dt, transient_end_s):
     torque = series.columns_array(tsc.TORQUE_COLUMNS)
     limit = _limit_vector(torque_limit)
@@ -341,6 +536,7 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
     outer = _convergence_block(t, attitude_error * deg, OUTER_BAND_DEG, 'deg')
     inner = _convergence_block(t, rate_error * deg, INNER_BAND_DEG_S, 'deg_s')
     after = outer['converged_s']
+    torque_end = transient_end(outer, inner)
     after_mask = t >= after if after is not None else np.zeros(steps, dtype=bool)
     wall = float(wall_time_s)
     summary = {
@@ -364,7 +560,10 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
         'max_abs_rate_error_deg_s': _per_axis(_nanmax_abs(rate_error) * deg, AXES_RATE),
         'max_abs_torque_Nm': _per_axis(_nanmax_abs(torque), AXES_XYZ),
         'torque': _torque_block(timeseries, t, scenario.get('torque_limit_Nm'), dt,
-                                transient_end(outer, inner)),
+                                torque_end),
+        'attitude_overshoot': _overshoot_block(t, attitude_error * deg),
+        'peak_origin': _peak_origin_block(t, attitude_error, torque, after, torque_end,
+                                          manoeuvre_windows(t, command)),
         'observer_estimation_error': {
             'outer': _observer_error(timeseries, tsc.OUTER_ESTIMATE_COLUMNS,
                                      tsc.OUTER_TRUTH_COLUMNS, after_mask),
@@ -377,6 +576,30 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
                        and np.all(np.isfinite(torque))),
     }
     return summary
+
+
+_ORIGIN_SHORT = {ORIGIN_TRANSIENT: 'transient', ORIGIN_MANOEUVRE: 'manoeuvre',
+                 ORIGIN_CRUISE: 'cruise', ORIGIN_NOT_CONVERGED: 'not converged', None: 'n/a'}
+
+
+def overshoot_headline(summary):
+    """One line: per axis the overshoot after the first zero crossing, and the origin of the
+    Table 4 maximum (``beta +1.91 deg (93 %, 1.50 s; max from transient)``)."""
+    overshoot = summary.get('attitude_overshoot') or {}
+    origins = ((summary.get('peak_origin') or {}).get('max_abs_attitude_error') or {}).get(
+        'origin') or {}
+    parts = []
+    for name in AXES_ATTITUDE:
+        axis = overshoot.get(name) or {}
+        value, ratio, when = (axis.get('overshoot_deg'), axis.get('overshoot_ratio'),
+                              axis.get('overshoot_t_s'))
+        text = 'n/a' if value is None else f'{value:+.3g}'
+        if ratio is not None and when is not None:
+            text += f' ({100.0 * ratio:.0f} %, {when:.2f} s'
+        else:
+            text += ' (no crossing'
+        parts.append(f'{name} {text}; max from {_ORIGIN_SHORT.get(origins.get(name))})')
+    return 'overshoot after the first zero crossing [deg]: ' + ', '.join(parts)
 
 
 def write_summary(summary, path):
