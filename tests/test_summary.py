@@ -434,6 +434,32 @@ def test_each_maximum_is_timed_and_classified():
     assert torque['origin'] == {'x': 'initial_transient', 'y': 'manoeuvre', 'z': 'cruise'}
 
 
+def test_maxima_by_origin():
+    """Per origin the largest error of its own samples: the initial beta error, the alpha
+    spike inside the manoeuvre, the gamma spike in cruise; an axis with no error in an
+    origin has 0 there (at the first sample of that origin)."""
+    t, series = _manoeuvre_case()
+    summary = summary_mod.summarize(series, _scenario(), 1.0)
+    origin = summary['peak_origin']
+    end = origin['attitude_transient_end_s']
+    errors = origin['max_abs_attitude_error_by_origin_deg']
+    assert errors['initial_transient']['max']['beta'] == pytest.approx(2.05, abs=1e-9)
+    assert errors['initial_transient']['t_s']['beta'] == 0.0
+    assert errors['manoeuvre']['max']['alpha'] == pytest.approx(0.5, abs=1e-9)
+    assert errors['manoeuvre']['t_s']['alpha'] == pytest.approx(22.0, abs=1e-9)
+    assert errors['cruise']['max']['gamma'] == pytest.approx(0.3, abs=1e-9)
+    assert errors['cruise']['max']['alpha'] == 0.0
+    assert errors['cruise']['t_s']['alpha'] == pytest.approx(end, abs=1e-9)
+    # The beta decay goes on after the transient: its cruise maximum is the first sample.
+    assert errors['cruise']['max']['beta'] == pytest.approx(
+        2.05 * math.exp(-errors['cruise']['t_s']['beta'] / 0.3), rel=1e-9)
+    torques = origin['max_abs_torque_by_origin_Nm']
+    assert torques['initial_transient']['max'] == {'x': LIMIT, 'y': 0.0, 'z': 0.0}
+    assert torques['manoeuvre']['max']['y'] == 2.0e5
+    assert torques['cruise']['max']['z'] == 1.0e5
+    assert torques['cruise']['t_s']['z'] == pytest.approx(33.0, abs=1e-9)
+
+
 def test_origins_without_a_converged_transient():
     t = np.arange(300) * DT
     error = np.full((len(t), 3), 1.0)
@@ -442,6 +468,8 @@ def test_origins_without_a_converged_transient():
     assert set(origin['max_abs_attitude_error']['origin'].values()) == {'not_converged'}
     assert set(origin['max_abs_attitude_error_after_convergence']['t_s'].values()) == {None}
     assert summary_mod.peak_origin(None, 1.0, []) is None
+    by_origin = origin['max_abs_attitude_error_by_origin_deg']
+    assert all(v is None for block in by_origin.values() for v in block['max'].values())
 
 
 def test_headline_names_the_overshoot_and_the_origin():
@@ -452,7 +480,7 @@ def test_headline_names_the_overshoot_and_the_origin():
     line = summary_mod.overshoot_headline(summary)
     beta = summary['attitude_overshoot']['beta']
     assert f"beta {beta['overshoot_deg']:+.3g} ({100 * beta['overshoot_ratio']:.0f} %" in line
-    assert 'max from transient' in line and 'alpha +0 (no crossing' in line
+    assert 'max from transient' in line and 'alpha +0 (never beyond 0.1 deg' in line
     assert '\n' not in line
 
 

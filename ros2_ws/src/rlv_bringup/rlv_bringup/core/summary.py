@@ -377,11 +377,8 @@ def peak_origin(t_peak, transient_end_s, windows):
         return None
     if transient_end_s is None:
         return ORIGIN_NOT_CONVERGED
-    if t_peak < transient_end_s:
-        return ORIGIN_TRANSIENT
-    if any(start <= t_peak <= end for start, end in windows):
-        return ORIGIN_MANOEUVRE
-    return ORIGIN_CRUISE
+    masks = origin_masks(np.array([t_peak]), transient_end_s, windows)
+    return next(origin for origin, mask in masks.items() if mask[0])
 
 
 def _peak_times(t, array):
@@ -406,6 +403,37 @@ def _timed_peaks(t, array, mask, transient_end_s, windows, names):
                        for name, when in zip(names, times)}}
 
 
+def origin_masks(t, transient_end_s, windows):
+    """Per origin the samples that `peak_origin` gives that origin (``{origin: bool (n,)}``).
+
+    Only ``initial_transient``, ``manoeuvre`` and ``cruise``; all empty when the transient
+    never ended.
+    """
+    if transient_end_s is None:
+        empty = np.zeros(len(t), dtype=bool)
+        return {ORIGIN_TRANSIENT: empty, ORIGIN_MANOEUVRE: empty, ORIGIN_CRUISE: empty}
+    transient = t < transient_end_s
+    in_window = np.zeros(len(t), dtype=bool)
+    for start, end in windows:
+        in_window |= (t >= start) & (t <= end)
+    manoeuvre = in_window & ~transient
+    return {ORIGIN_TRANSIENT: transient, ORIGIN_MANOEUVRE: manoeuvre,
+            ORIGIN_CRUISE: ~transient & ~manoeuvre}
+
+
+def _peaks_by_origin(t, array, scale, transient_end_s, windows, names):
+    """``{origin: {'max': {axis: ..}, 't_s': {axis: ..}}}``: the per-axis max |x| * scale of
+    the samples of each origin and its time (None where an origin has no sample)."""
+    block = {}
+    for origin, mask in origin_masks(t, transient_end_s, windows).items():
+        if mask.any():
+            peaks, times = _nanmax_abs(array[mask]) * scale, _peak_times(t[mask], array[mask])
+        else:
+            peaks, times = np.full(len(names), np.nan), [None] * len(names)
+        block[origin] = {'max': _per_axis(peaks, names), 't_s': dict(zip(names, times))}
+    return block
+
+
 def _peak_origin_block(t, attitude_error, torque, outer_end_s, torque_end_s, windows):
     """Times and origins of the Table 4 maxima and the peak torques (docs/summary-schema.md)."""
     everywhere = np.ones(len(t), dtype=bool)
@@ -427,6 +455,10 @@ def _peak_origin_block(t, attitude_error, torque, outer_end_s, torque_end_s, win
                                        AXES_XYZ),
         'max_abs_torque_after_transient': _timed_peaks(
             t, torque, after(torque_end_s), torque_end_s, windows, AXES_XYZ),
+        'max_abs_attitude_error_by_origin_deg': _peaks_by_origin(
+            t, attitude_error, math.degrees(1.0), outer_end_s, windows, AXES_ATTITUDE),
+        'max_abs_torque_by_origin_Nm': _peaks_by_origin(t, torque, 1.0, torque_end_s,
+                                                        windows, AXES_XYZ),
     }
 
 
@@ -596,6 +628,8 @@ def overshoot_headline(summary):
         text = 'n/a' if value is None else f'{value:+.3g}'
         if ratio is not None and when is not None:
             text += f' ({100.0 * ratio:.0f} %, {when:.2f} s'
+        elif axis.get('first_peak_deg') is None:
+            text += f" (never beyond {overshoot.get('band_deg')} deg"
         else:
             text += ' (no crossing'
         parts.append(f'{name} {text}; max from {_ORIGIN_SHORT.get(origins.get(name))})')
