@@ -404,10 +404,17 @@ def test_manoeuvre_windows_from_the_command_rate():
     summary = summary_mod.summarize(series, _scenario(), 1.0)
     windows = summary['peak_origin']['manoeuvre_windows_s']
     # Backward differences are 10 deg/s from the sample after 20 s to 25 s (the wrap at
-    # 180 deg is not a jump); the window runs on for the tail.
+    # 180 deg is not a jump); the window is that stretch with the margin on both sides.
+    margin = summary_mod.MANOEUVRE_MARGIN_S
     assert len(windows) == 1
-    assert windows[0][0] == pytest.approx(20.0 + DT, abs=1e-9)
-    assert windows[0][1] == pytest.approx(25.0 + summary_mod.MANOEUVRE_TAIL_S, abs=1e-9)
+    assert windows[0][0] == pytest.approx(20.0 + DT - margin, abs=1e-9)
+    assert windows[0][1] == pytest.approx(25.0 + margin, abs=1e-9)
+    # Two stretches closer than two margins merge; the margin stops at the ends of the run.
+    command = np.zeros((len(t), 3))
+    command[:, 2] = np.radians(2.0 * sum(np.clip(t - start, 0.0, 0.5)
+                                         for start in (1.0, 8.0, 48.0)))   # 2 deg/s, 0.5 s
+    np.testing.assert_allclose(summary_mod.manoeuvre_windows(t, command),
+                               [[0.0, 8.5 + margin], [48.01 - margin, t[-1]]], atol=1e-9)
     rate = summary_mod.command_rate_norm(t, series.columns_array(tsc.COMMAND_COLUMNS))
     assert rate.max() == pytest.approx(math.radians(10.0), rel=1e-6)
 
@@ -458,6 +465,43 @@ def test_maxima_by_origin():
     assert torques['manoeuvre']['max']['y'] == 2.0e5
     assert torques['cruise']['max']['z'] == 1.0e5
     assert torques['cruise']['t_s']['z'] == pytest.approx(33.0, abs=1e-9)
+
+
+def test_maxima_per_manoeuvre_window():
+    """Three roll manoeuvres (0.5-1.5 s, 20-25 s, 40-42 s): per window the largest error of
+    its samples after the initial transient, so a spike inside the transient (0.6 s) is not
+    window 0's figure."""
+    t, series = _manoeuvre_case()
+    data = TimeSeries()
+    for row in series.to_array():
+        values = dict(zip(series.columns, row))
+        extra_roll = math.radians(10.0 * (np.clip(values['t'] - 0.5, 0.0, 1.0)
+                                          + np.clip(values['t'] - 40.0, 0.0, 2.0)))
+        values['gamma_d'] += extra_roll
+        values['gamma'] += extra_roll
+        if abs(values['t'] - 0.6) < 0.5 * DT:
+            values['alpha'] += math.radians(5.0)
+        if abs(values['t'] - 41.0) < 0.5 * DT:
+            values['alpha'] += math.radians(0.2)
+        data.append(values)
+    summary = summary_mod.summarize(data, _scenario(), 1.0)
+    origin = summary['peak_origin']
+    end = origin['attitude_transient_end_s']
+    assert 0.6 < end < 6.5
+    margin = summary_mod.MANOEUVRE_MARGIN_S
+    np.testing.assert_allclose(origin['manoeuvre_windows_s'],
+                               [[0.0, 1.5 + margin], [20.01 - margin, 25.0 + margin],
+                                [40.01 - margin, 42.0 + margin]], atol=1e-9)
+    per_window = origin['max_abs_attitude_error_per_manoeuvre_deg']
+    assert per_window[0]['max']['alpha'] == 0.0
+    assert per_window[0]['t_s']['alpha'] == pytest.approx(end, abs=1e-9)
+    assert per_window[1]['max']['alpha'] == pytest.approx(0.5, abs=1e-9)
+    assert per_window[1]['t_s']['alpha'] == pytest.approx(22.0, abs=1e-9)
+    assert per_window[2]['max']['alpha'] == pytest.approx(0.2, abs=1e-9)
+    assert per_window[2]['max']['gamma'] == pytest.approx(0.3, abs=1e-9)   # the 40 s spike
+    # The whole-run alpha maximum is the transient spike.
+    assert origin['max_abs_attitude_error']['t_s']['alpha'] == pytest.approx(0.6, abs=1e-9)
+    assert origin['max_abs_attitude_error']['origin']['alpha'] == 'initial_transient'
 
 
 def test_origins_without_a_converged_transient():

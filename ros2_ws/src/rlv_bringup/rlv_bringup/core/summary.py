@@ -43,9 +43,11 @@ SATURATION_RTOL = 1e-9
 # Manoeuvre windows (docs/summary-schema.md, "Where each maximum comes from"): the attitude
 # command moves faster than MANOEUVRE_RATE_DEG_S (the 2-norm of its backward difference; the
 # alpha schedule alone stays below 0.13 deg/s, a bank reversal drives the roll command at
-# ~10 deg/s), each window extended by MANOEUVRE_TAIL_S for the loops to catch up.
+# ~10 deg/s), each window extended by MANOEUVRE_MARGIN_S on both sides: before, the command
+# filter is already accelerating while its rate is still below the threshold; after, the loops
+# catch up.
 MANOEUVRE_RATE_DEG_S = 1.0
-MANOEUVRE_TAIL_S = 5.0
+MANOEUVRE_MARGIN_S = 5.0
 ORIGIN_TRANSIENT = 'initial_transient'
 ORIGIN_MANOEUVRE = 'manoeuvre'
 ORIGIN_CRUISE = 'cruise'
@@ -343,12 +345,12 @@ def command_rate_norm(t, command):
 
 
 def manoeuvre_windows(t, command, rate_threshold=math.radians(MANOEUVRE_RATE_DEG_S),
-                      tail_s=MANOEUVRE_TAIL_S):
+                      margin_s=MANOEUVRE_MARGIN_S):
     """Time windows in which the attitude command manoeuvres.
 
     A window runs from the first to the last sample of a stretch where `command_rate_norm`
-    exceeds ``rate_threshold`` [rad/s], extended by ``tail_s`` [s] (clipped to the run);
-    overlapping windows are merged.
+    exceeds ``rate_threshold`` [rad/s], extended by ``margin_s`` [s] on both sides (clipped
+    to the run); overlapping windows are merged.
 
     Returns
     -------
@@ -358,7 +360,8 @@ def manoeuvre_windows(t, command, rate_threshold=math.radians(MANOEUVRE_RATE_DEG
     fast = command_rate_norm(t, command) > rate_threshold    # NaN compares False
     windows = []
     for start, end in zip(*_true_runs(fast)):
-        begin, finish = float(t[start]), min(float(t[end]) + tail_s, float(t[-1]))
+        begin = max(float(t[start]) - margin_s, float(t[0]))
+        finish = min(float(t[end]) + margin_s, float(t[-1]))
         if windows and begin <= windows[-1][1]:
             windows[-1][1] = max(windows[-1][1], finish)
         else:
@@ -434,6 +437,21 @@ def _peaks_by_origin(t, array, scale, transient_end_s, windows, names):
     return block
 
 
+def _peaks_per_window(t, array, scale, transient_end_s, windows, names):
+    """Per manoeuvre window ``{'max': {axis: ..}, 't_s': {axis: ..}}`` of max |x| * scale over
+    its samples after the transient (None where it has none): which manoeuvre is hardest."""
+    after = t >= transient_end_s if transient_end_s is not None else np.zeros(len(t), bool)
+    block = []
+    for start, end in windows:
+        mask = after & (t >= start) & (t <= end)
+        if mask.any():
+            peaks, times = _nanmax_abs(array[mask]) * scale, _peak_times(t[mask], array[mask])
+        else:
+            peaks, times = np.full(len(names), np.nan), [None] * len(names)
+        block.append({'max': _per_axis(peaks, names), 't_s': dict(zip(names, times))})
+    return block
+
+
 def _peak_origin_block(t, attitude_error, torque, outer_end_s, torque_end_s, windows):
     """Times and origins of the Table 4 maxima and the peak torques (docs/summary-schema.md)."""
     everywhere = np.ones(len(t), dtype=bool)
@@ -443,7 +461,7 @@ def _peak_origin_block(t, attitude_error, torque, outer_end_s, torque_end_s, win
 
     return {
         'manoeuvre_rate_threshold_deg_s': MANOEUVRE_RATE_DEG_S,
-        'manoeuvre_tail_s': MANOEUVRE_TAIL_S,
+        'manoeuvre_margin_s': MANOEUVRE_MARGIN_S,
         'manoeuvre_windows_s': windows,
         'attitude_transient_end_s': outer_end_s,
         'torque_transient_end_s': torque_end_s,
@@ -459,6 +477,8 @@ def _peak_origin_block(t, attitude_error, torque, outer_end_s, torque_end_s, win
             t, attitude_error, math.degrees(1.0), outer_end_s, windows, AXES_ATTITUDE),
         'max_abs_torque_by_origin_Nm': _peaks_by_origin(t, torque, 1.0, torque_end_s,
                                                         windows, AXES_XYZ),
+        'max_abs_attitude_error_per_manoeuvre_deg': _peaks_per_window(
+            t, attitude_error, math.degrees(1.0), outer_end_s, windows, AXES_ATTITUDE),
     }
 
 
