@@ -396,7 +396,8 @@ def _peak_times(t, array):
 
 
 def _timed_peaks(t, array, mask, transient_end_s, windows, names):
-    """``{'t_s': {axis: ..}, 'origin': {axis: ..}}`` of the per-axis max |x| over ``mask``."""
+    """``{'t_s': {axis: ..}, 'origin': {axis: ..}}``: the time of the per-axis max |x| over
+    the rows of ``mask`` and its `peak_origin` (the maximum itself is reported elsewhere)."""
     if mask.any():
         times = _peak_times(t[mask], array[mask])
     else:
@@ -424,32 +425,28 @@ def origin_masks(t, transient_end_s, windows):
             ORIGIN_CRUISE: ~transient & ~manoeuvre}
 
 
+def _masked_maxima(t, array, mask, scale, names):
+    """``{'max': {axis: ..}, 't_s': {axis: ..}}``: per axis max |x| * scale over the rows of
+    ``mask`` and its time (None without a row)."""
+    if mask.any():
+        peaks, times = _nanmax_abs(array[mask]) * scale, _peak_times(t[mask], array[mask])
+    else:
+        peaks, times = np.full(len(names), np.nan), [None] * len(names)
+    return {'max': _per_axis(peaks, names), 't_s': dict(zip(names, times))}
+
+
 def _peaks_by_origin(t, array, scale, transient_end_s, windows, names):
-    """``{origin: {'max': {axis: ..}, 't_s': {axis: ..}}}``: the per-axis max |x| * scale of
-    the samples of each origin and its time (None where an origin has no sample)."""
-    block = {}
-    for origin, mask in origin_masks(t, transient_end_s, windows).items():
-        if mask.any():
-            peaks, times = _nanmax_abs(array[mask]) * scale, _peak_times(t[mask], array[mask])
-        else:
-            peaks, times = np.full(len(names), np.nan), [None] * len(names)
-        block[origin] = {'max': _per_axis(peaks, names), 't_s': dict(zip(names, times))}
-    return block
+    """`_masked_maxima` over the samples of each origin (`origin_masks`)."""
+    return {origin: _masked_maxima(t, array, mask, scale, names)
+            for origin, mask in origin_masks(t, transient_end_s, windows).items()}
 
 
 def _peaks_per_window(t, array, scale, transient_end_s, windows, names):
-    """Per manoeuvre window ``{'max': {axis: ..}, 't_s': {axis: ..}}`` of max |x| * scale over
-    its samples after the transient (None where it has none): which manoeuvre is hardest."""
+    """`_masked_maxima` per manoeuvre window over its samples after the transient: which
+    manoeuvre is the hardest, free of the transient's tail."""
     after = t >= transient_end_s if transient_end_s is not None else np.zeros(len(t), bool)
-    block = []
-    for start, end in windows:
-        mask = after & (t >= start) & (t <= end)
-        if mask.any():
-            peaks, times = _nanmax_abs(array[mask]) * scale, _peak_times(t[mask], array[mask])
-        else:
-            peaks, times = np.full(len(names), np.nan), [None] * len(names)
-        block.append({'max': _per_axis(peaks, names), 't_s': dict(zip(names, times))})
-    return block
+    return [_masked_maxima(t, array, after & (t >= start) & (t <= end), scale, names)
+            for start, end in windows]
 
 
 def _peak_origin_block(t, attitude_error, torque, outer_end_s, torque_end_s, windows):
