@@ -4,8 +4,12 @@ Lockstep (default, docs/node-graph.md): the plant owns simulated time. It publis
 ``/clock`` and the state of step k (stamped t_k = k dt), waits for the torque stamped t_k,
 publishes the truth lumped terms of step k, integrates to k+1 (RK4, torque held) and
 publishes the next state. It starts only when every expected node is in the graph and every
-input of the pipeline has a publisher (``startup_timeout``), and it ends the run with an error
-naming the missing topic when no torque came for ``stall_timeout`` seconds of wall time.
+input of the pipeline has a publisher (and, when recorded, the launcher's start gate exists:
+the recorder has matched every publisher), within ``startup_timeout``, and it ends the run
+with an error naming the missing topic when no torque came for ``stall_timeout`` seconds of
+wall time. It holds the state of step k back while a flow-controlled reader (the monitor,
+the recorder) is more than its window behind. The step index, hold-back and release, and the
+real-time statistics are `rlv_common.core.stepping` (no ROS); this node wires them to topics.
 
 Real time: the plant steps on a 100 Hz wall-clock timer with a zero-order hold of the latest
 torque, measures the state-to-torque latency of every step and records every step whose
@@ -18,28 +22,24 @@ import json
 import os
 import time
 
-import numpy as np
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from rosgraph_msgs.msg import Clock
-
-from rlv_common import cdr
+import numpy as np
+from rlv_common import cdr, topics
 from rlv_common import conversions as conv
-from rlv_common import topics
 from rlv_common.core import stepping
 from rlv_common.lockstep import check_mode, LOCKSTEP, Watchdog
-from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, main as node_main
-from rlv_common.node_main import ParameterValueError
+from rlv_common.node_main import EXIT_NON_FINITE, EXIT_STALLED, GraphNode, ParameterValueError
+from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.qos import CLOCK_QOS, DATA_QOS, MAX_LEAD_STEPS
+from rosgraph_msgs.msg import Clock
 
 # Inputs the pipeline needs before step 0 can complete (a publisher each).
 PIPELINE_TOPICS = (topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE,
                    topics.OUTER_ESTIMATE, topics.INNER_ESTIMATE, topics.RATE_COMMAND,
                    topics.RATE_COMMAND_RATE, topics.TORQUE_COMMAND)
-# /clock every 10 steps = 10 Hz of simulated time (gazebo_ros_clock's default publish rate is
-# 10 Hz, of wall time there); docs/node-graph.md "Simulated time and /clock".
-CLOCK_DECIMATION = 10
+CLOCK_DECIMATION = topics.CLOCK_DECIMATION
 
 
 def flight_condition(out):
