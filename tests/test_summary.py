@@ -519,13 +519,18 @@ def test_origins_without_a_converged_transient():
 def test_headline_names_the_overshoot_and_the_origin():
     t = np.arange(3000) * DT
     error = np.zeros((len(t), 3))
+    error[:, 0] = 0.5 * np.exp(-t / 0.2)                  # leaves the band, never crosses
     error[:, 1] = _damped_cosine(t, 2.05, 1.0, 2.0)
+    error[np.isclose(t, 25.0), 2] = 0.05                   # a cruise blip inside the band
     summary = summary_mod.summarize(_tracking_series(t, error), _scenario(), 1.0)
     line = summary_mod.overshoot_headline(summary)
     beta = summary['attitude_overshoot']['beta']
-    assert f"beta {beta['overshoot_deg']:+.3g} ({100 * beta['overshoot_ratio']:.0f} %" in line
-    assert 'max from transient' in line and 'alpha +0 (never beyond 0.1 deg' in line
+    assert (f"beta {beta['overshoot_deg']:+.3g} ({100 * beta['overshoot_ratio']:.0f} % at "
+            f"{beta['overshoot_t_s']:.2f} s)") in line
+    assert 'alpha 0 (no crossing)' in line and 'gamma 0 (within 0.1 deg)' in line
+    assert line.endswith('Table 4 maxima from transient, transient, cruise')
     assert '\n' not in line
+    assert summary_mod.overshoot_headline({}).endswith(': n/a')
 
 
 def test_schema_version_matches_the_documented_one(repo_root):

@@ -61,6 +61,7 @@ import yaml
 
 from rlv_bringup import replacements
 from rlv_bringup.core import scenarios, timeseries
+from rlv_bringup.core.summary import overshoot_headline
 
 EXIT_OK = 0
 CHECKED_COLUMNS = timeseries.FINITE_REQUIRED_END  # t .. torque: required finite
@@ -921,6 +922,7 @@ def print_headline(summary, summary_path, timeseries, bag_dir, run_dir, stream=N
         f"{_axes(summary.get('max_abs_attitude_error_after_convergence_deg'))}",
         f"  convergence time [s]: outer {_fmt_s(conv.get('outer'))}, inner "
         f"{_fmt_s(conv.get('inner'))}",
+        f"  {overshoot_headline(summary)}",
         f"  peak |torque| [N m]: {_axes(summary.get('max_abs_torque_Nm'))}; "
         f"demand/limit {_axes(torque.get('demand_over_limit'), '{:.3g}')}",
         f"  speed: {graph['steps']} steps, flight {_fmt_s(timing['flight_wall_s'])} wall "

@@ -112,6 +112,7 @@ def print_report(summary, stream=sys.stdout):
     print('convergence [s]: ' + ', '.join(
         f"{loop} {'not reached' if conv[loop] is None else f'{conv[loop]:.2f}'}"
         for loop in ('outer', 'inner')), file=stream)
+    print(summary_mod.overshoot_headline(summary), file=stream)
     print('max |rate| [deg/s]: ' + _format_axes(summary['max_abs_rate_deg_s']), file=stream)
     torque = summary['torque']
     print('max |torque| [N m]: ' + _format_axes(summary['max_abs_torque_Nm']), file=stream)

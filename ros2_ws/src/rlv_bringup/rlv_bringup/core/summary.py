@@ -628,25 +628,27 @@ _ORIGIN_SHORT = {ORIGIN_TRANSIENT: 'transient', ORIGIN_MANOEUVRE: 'manoeuvre',
 
 
 def overshoot_headline(summary):
-    """One line: per axis the overshoot after the first zero crossing, and the origin of the
-    Table 4 maximum (``beta +1.91 deg (93 %, 1.50 s; max from transient)``)."""
-    overshoot = summary.get('attitude_overshoot') or {}
+    """One line: per axis the overshoot after the first zero crossing (signed, its ratio to
+    the first peak and its time), then where each Table 4 maximum comes from."""
+    overshoot = summary.get('attitude_overshoot')
+    if not overshoot:
+        return 'overshoot after the first zero crossing [deg]: n/a'
     origins = ((summary.get('peak_origin') or {}).get('max_abs_attitude_error') or {}).get(
         'origin') or {}
     parts = []
     for name in AXES_ATTITUDE:
         axis = overshoot.get(name) or {}
-        value, ratio, when = (axis.get('overshoot_deg'), axis.get('overshoot_ratio'),
-                              axis.get('overshoot_t_s'))
-        text = 'n/a' if value is None else f'{value:+.3g}'
-        if ratio is not None and when is not None:
-            text += f' ({100.0 * ratio:.0f} %, {when:.2f} s'
+        if axis.get('overshoot_t_s') is not None:
+            parts.append(f"{name} {axis['overshoot_deg']:+.3g} "
+                         f"({100.0 * axis['overshoot_ratio']:.0f} % at "
+                         f"{axis['overshoot_t_s']:.2f} s)")
         elif axis.get('first_peak_deg') is None:
-            text += f" (never beyond {overshoot.get('band_deg')} deg"
+            parts.append(f"{name} 0 (within {overshoot['band_deg']} deg)")
         else:
-            text += ' (no crossing'
-        parts.append(f'{name} {text}; max from {_ORIGIN_SHORT.get(origins.get(name))})')
-    return 'overshoot after the first zero crossing [deg]: ' + ', '.join(parts)
+            parts.append(f'{name} 0 (no crossing)')
+    sources = ', '.join(_ORIGIN_SHORT.get(origins.get(name)) for name in AXES_ATTITUDE)
+    return (f"overshoot after the first zero crossing [deg]: {', '.join(parts)}; "
+            f"Table 4 maxima from {sources}")
 
 
 def write_summary(summary, path):
