@@ -13,6 +13,7 @@
 """
 import math
 import pathlib
+import re
 import subprocess
 
 import pytest
@@ -97,8 +98,12 @@ def test_shipped_gain_sets_use_declared_keys_only(gains):
 
 def test_common_layer_reads_no_other_packages_config():
     common = REPO / 'ros2_ws' / 'src' / 'rlv_common' / 'rlv_common'
+    # Code, not comments: an import of rlv_bringup, its package name as a string (a share
+    # directory lookup) or the name of its configuration file.
+    pattern = re.compile(r"^\s*(from|import)\s+rlv_bringup|['\"]rlv_bringup['\"]|paper\.yaml",
+                         re.MULTILINE)
     offenders = [str(path) for path in common.rglob('*.py')
-                 if 'rlv_bringup' in path.read_text() or 'paper.yaml' in path.read_text()]
+                 if pattern.search(path.read_text())]
     assert not offenders
 
 

@@ -79,6 +79,11 @@ REALTIME_LINGER = 1.5
 STARTUP_MARGIN = 10.0  # s past --startup-timeout: the plant's own message comes first
 STALL_MARGIN = 5.0  # s past --stall-timeout: the nodes' own watchdogs report first
 STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
+# After a complete flight SIGINT is the normal end of a real-time node still waiting for a
+# missed step: it may flush for up to node_main.FLUSH_TIMEOUT before it exits, so only a
+# node still running after that needs SIGTERM (a failure). Interrupts and failures use
+# STOP_GRACE (every process gone within 5 s).
+END_STOP_GRACE = (10.0, 1.5, 1.0)
 RECORDER_STOP_GRACE = (30.0, 3.0, 1.0)  # the recorder drains and closes its bag first
 CLOCK_DECIMATION = topics.CLOCK_DECIMATION
 STALL_GRACE = 2.0  # s: > the 0.25 s watchdog period of every node, with margin for load
@@ -506,7 +511,8 @@ class GraphRun:
         graph = self._graph()
         recorder = [proc for proc in self.procs if proc.name == topics.RECORDER]
         running = [proc.name for proc in graph if proc.poll() is None]
-        killed = stop_all(graph, STOP_GRACE)
+        normal_end = self._interrupt is None and not self.failure
+        killed = stop_all(graph, END_STOP_GRACE if normal_end else STOP_GRACE)
         killed += stop_all(recorder, RECORDER_STOP_GRACE)
         if recorder and recorder[0].stopped_by not in (None, 'SIGINT') and not self.failure:
             self.failure = (f'the recorder did not exit within {RECORDER_STOP_GRACE[0]:g} s '
