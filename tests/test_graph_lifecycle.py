@@ -18,6 +18,7 @@ import sys
 import types
 
 import pytest
+from rlv_bringup import replacements
 from rlv_bringup.launcher import compare_recording
 from rlv_recorder.core import bag_reader, stamps
 from ros_helpers import assert_no_processes_with, installed_param_file
@@ -104,7 +105,9 @@ def _fake_run(tmp_path, published, written):
     bag = tmp_path / 'bag'
     bag.mkdir()
     (bag / 'recorder_stats.json').write_text(json.dumps({'written': written}))
-    run = types.SimpleNamespace(failure=None)
+    # A run without replaced nodes: every recorded topic has our publish counts.
+    run = types.SimpleNamespace(failure=None, args=types.SimpleNamespace(
+        replacements=replacements.Replacements()))
     run.published_counts = lambda: (published, [])
     return run, str(bag)
 
