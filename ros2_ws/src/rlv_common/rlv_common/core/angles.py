@@ -7,9 +7,12 @@ import math
 
 import numpy as np
 
+from rlv_common.core.jit import compiled
+
 TWO_PI = 2.0 * math.pi
 
 
+@compiled
 def wrap_pi(angle):
     """One float wrapped to [-pi, pi) (Python's % has the sign of the divisor, as numpy's)."""
     return (angle + math.pi) % TWO_PI - math.pi
@@ -20,6 +23,7 @@ def wrap_angle(angle):
     return np.remainder(np.asarray(angle, dtype=float) + np.pi, TWO_PI) - np.pi
 
 
+@compiled
 def unwrap_near(angle, reference):
     """The 2*pi-equivalent of ``angle`` nearest to ``reference`` [rad] (continuous angles)."""
     return angle + TWO_PI * round((reference - angle) / TWO_PI)

@@ -16,14 +16,18 @@ Sec. II) and the Earth's rotation is neglected (assumption 2).
 This module is the one implementation of R and of the gyroscopic term. The functions of
 floats (:func:`kinematics_entries`, :func:`kinematics_rows`, :func:`kinematics_times`,
 :func:`gyroscopic_terms`, :func:`inner_known_rate`) are the per-step path of the
-controllers, the observers and the truth model: pure, scalar, tuple-returning (ready for a
-JIT compiler). The NumPy functions below them wrap them for tests and reports.
+controllers, the observers and the truth model: pure, scalar, tuple-returning, compiled
+(:mod:`rlv_common.core.jit`). The NumPy functions below them wrap them for tests and
+reports.
 """
 import math
 
 import numpy as np
 
+from rlv_common.core.jit import compiled
 
+
+@compiled
 def kinematics_entries(alpha, beta, gamma, psi):
     """The six non-constant entries of R (eq. 3): ``(r00, r01, r10, r11, r21, r22)``.
 
@@ -39,18 +43,21 @@ def kinematics_entries(alpha, beta, gamma, psi):
             tan_psi * math.sin(gamma), tan_psi * math.cos(gamma))
 
 
+@compiled
 def kinematics_rows(alpha, beta, gamma, psi):
     """R of eq. (3) row by row: 9 floats ``(R00, R01, R02, R10, ..., R22)``."""
     r00, r01, r10, r11, r21, r22 = kinematics_entries(alpha, beta, gamma, psi)
     return (r00, r01, 1.0, r10, r11, 0.0, 1.0, r21, r22)
 
 
+@compiled
 def kinematics_times(alpha, beta, gamma, psi, w0, w1, w2):
     """``R omega`` of eq. (3) (without the products by the constant entries 1 and 0)."""
     r00, r01, r10, r11, r21, r22 = kinematics_entries(alpha, beta, gamma, psi)
     return (r00 * w0 + r01 * w1 + w2, r10 * w0 + r11 * w1, w0 + r21 * w1 + r22 * w2)
 
 
+@compiled
 def gyroscopic_terms(j0, j1, j2, w0, w1, w2):
     """``J0^-1 Phi(omega) J0 omega`` for the diagonal ``J0 = diag(j0, j1, j2)`` [kg m^2].
 
@@ -60,6 +67,7 @@ def gyroscopic_terms(j0, j1, j2, w0, w1, w2):
     return ((w2 * h1 - w1 * h2) / j0, (w0 * h2 - w2 * h0) / j1, (w1 * h0 - w0 * h1) / j2)
 
 
+@compiled
 def inner_known_rate(j0, j1, j2, w0, w1, w2, m0, m1, m2):
     """Known part of d omega/dt in eq. (3): ``J0^-1 Phi J0 omega + J0^-1 M``."""
     g0, g1, g2 = gyroscopic_terms(j0, j1, j2, w0, w1, w2)

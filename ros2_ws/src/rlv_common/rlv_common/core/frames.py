@@ -2,9 +2,13 @@
 
 Executive summary
 -----------------
-Plain-``math`` geometry shared by the truth model, the guidance and the analysis tools. All matrices are nested
-tuples ``((r00, r01, r02), (r10, ...), ...)`` so that the plant's derivative runs without
-NumPy call overhead; every public function also accepts NumPy arrays.
+Plain-``math`` geometry shared by the truth model, the guidance and the analysis tools. All
+matrices are nested tuples ``((r00, r01, r02), (r10, ...), ...)``. The functions of the
+per-step path are compiled (``@compiled``, :mod:`rlv_common.core.jit`): the plant and the
+guidance call them from their compiled steps; from Python they accept tuples or NumPy
+arrays. Compiled code cannot raise a message with values, so the compiled functions that
+normalise use :func:`normalized` (a zero vector gives NaN, which the callers' finiteness
+checks catch); :func:`unit` is the checked form for Python callers.
 
 Conventions (docs/architecture.md, Sec. II of Mu et al. 2019)
 ---------------------------------------------------------------
@@ -32,39 +36,52 @@ along the launch plane.
 import math
 
 from rlv_common.core.angles import unwrap_near
+from rlv_common.core.jit import compiled
 
 
+@compiled
 def rot_x(angle):
     """Frame rotation about x: ``[[1, 0, 0], [0, c, s], [0, -s, c]]``."""
     c, s = math.cos(angle), math.sin(angle)
     return ((1.0, 0.0, 0.0), (0.0, c, s), (0.0, -s, c))
 
 
+@compiled
 def rot_y(angle):
     """Frame rotation about y: ``[[c, 0, -s], [0, 1, 0], [s, 0, c]]``."""
     c, s = math.cos(angle), math.sin(angle)
     return ((c, 0.0, -s), (0.0, 1.0, 0.0), (s, 0.0, c))
 
 
+@compiled
 def rot_z(angle):
     """Frame rotation about z: ``[[c, s, 0], [-s, c, 0], [0, 0, 1]]``."""
     c, s = math.cos(angle), math.sin(angle)
     return ((c, s, 0.0), (-s, c, 0.0), (0.0, 0.0, 1.0))
 
 
+@compiled
 def mat_mul(a, b):
     """Product of two 3x3 matrices given as nested sequences."""
-    return tuple(
-        tuple(a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3))
-        for i in range(3))
+    return (_row_times(a[0], b), _row_times(a[1], b), _row_times(a[2], b))
 
 
+@compiled
+def _row_times(row, b):
+    """Row vector ``row`` times the 3x3 matrix ``b``."""
+    return (row[0] * b[0][0] + row[1] * b[1][0] + row[2] * b[2][0],
+            row[0] * b[0][1] + row[1] * b[1][1] + row[2] * b[2][1],
+            row[0] * b[0][2] + row[1] * b[1][2] + row[2] * b[2][2])
+
+
+@compiled
 def transpose(a):
     """Transpose of a 3x3 matrix."""
     return ((a[0][0], a[1][0], a[2][0]), (a[0][1], a[1][1], a[2][1]),
             (a[0][2], a[1][2], a[2][2]))
 
 
+@compiled
 def mat_vec(a, v):
     """``a @ v`` for a 3x3 matrix and a 3-vector."""
     return (a[0][0] * v[0] + a[0][1] * v[1] + a[0][2] * v[2],
@@ -72,31 +89,43 @@ def mat_vec(a, v):
             a[2][0] * v[0] + a[2][1] * v[1] + a[2][2] * v[2])
 
 
+@compiled
 def cross(a, b):
     """Cross product of two 3-vectors."""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
+@compiled
 def dot(a, b):
     """Dot product of two 3-vectors."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+@compiled
 def norm(v):
     """Euclidean norm of a 3-vector."""
     return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
 
 
+@compiled
 def clamp_unit(x):
     """``x`` limited to [-1, 1] (the argument of asin after rounding); NaN stays NaN."""
     return 1.0 if x > 1.0 else -1.0 if x < -1.0 else x
 
 
+@compiled
 def transpose_times(a, v):
     """``a^T @ v`` for a 3x3 matrix and a 3-vector (e.g. ``v_B = C_LB^T v_L``)."""
     return (a[0][0] * v[0] + a[1][0] * v[1] + a[2][0] * v[2],
             a[0][1] * v[0] + a[1][1] * v[1] + a[2][1] * v[2],
             a[0][2] * v[0] + a[1][2] * v[1] + a[2][2] * v[2])
+
+
+@compiled
+def normalized(v):
+    """``v / |v|`` unchecked (NaN for a zero vector): the compiled callers' form of unit."""
+    length = norm(v)
+    return (v[0] / length, v[1] / length, v[2] / length)
 
 
 def unit(v, name='vector'):
@@ -108,6 +137,7 @@ def unit(v, name='vector'):
 
 
 # --------------------------------------------------------------------------- quaternions
+@compiled
 def dcm_from_quaternion(q):
     """``C_LB`` (body -> launch) of the unit quaternion ``q_LB = (w, x, y, z)``."""
     w, x, y, z = q
@@ -149,6 +179,7 @@ def quaternion_multiply(p, q):
             pw * qz + px * qy - py * qx + pz * qw)
 
 
+@compiled
 def quaternion_derivative(q, omega_b):
     """``dq_LB/dt = 0.5 q_LB (x) (0, omega_B)`` for body rates ``omega_B`` [rad/s]."""
     w, x, y, z = q
@@ -165,6 +196,7 @@ def dcm_bl_from_euler(phi, psi, gamma):
     return mat_mul(rot_x(gamma), mat_mul(rot_y(psi), rot_z(phi)))
 
 
+@compiled
 def euler_from_dcm_bl(c_bl):
     """Pitch phi, yaw psi, roll gamma [rad] of ``C_BL = Rx(gamma) Ry(psi) Rz(phi)``.
 
@@ -177,11 +209,13 @@ def euler_from_dcm_bl(c_bl):
     return phi, psi, gamma
 
 
+@compiled
 def euler_from_quaternion(q_lb):
     """Pitch phi, yaw psi, roll gamma [rad] of the attitude ``q_LB``."""
     return euler_from_dcm_bl(transpose(dcm_from_quaternion(q_lb)))
 
 
+@compiled
 def euler_roll_rate(c_lb, omega_b):
     """d(gamma)/dt of the Euler roll ``gamma = atan2(C_BL[1][2], C_BL[2][2])``.
 
@@ -213,11 +247,13 @@ def aero_angles(v_b):
     return alpha, beta, speed
 
 
+@compiled
 def alpha_beta(v_b, speed):
     """``(alpha, beta)`` [rad] of ``v_B`` whose norm ``speed`` > 0 the caller already has."""
     return math.atan2(-v_b[1], v_b[0]), math.asin(clamp_unit(v_b[2] / speed))
 
 
+@compiled
 def aero_angle_rates(v_b, dv_b):
     """``(dalpha/dt, dbeta/dt)`` from ``v_B`` and ``dv_B/dt``.
 
@@ -241,6 +277,7 @@ def velocity_body_from_aero(speed, alpha, beta):
     return (speed * math.cos(alpha) * cb, -speed * math.sin(alpha) * cb, speed * math.sin(beta))
 
 
+@compiled
 def dcm_bw(alpha, beta):
     """``C_BW = Rz(alpha) Ry(beta)``: wind-frame components -> body-frame components."""
     return mat_mul(rot_z(alpha), rot_y(beta))
@@ -252,6 +289,7 @@ def local_up(position_l, earth_radius):
     return unit(geocentric(position_l, earth_radius), 'position_L')
 
 
+@compiled
 def geocentric(position_l, earth_radius):
     """Vector from the Earth's centre ``(0, -R_E, 0)`` to ``position_L``, in L [m]."""
     return (position_l[0], position_l[1] + earth_radius, position_l[2])
@@ -266,10 +304,11 @@ def local_horizontal_axes(position_l, earth_radius):
     return horizontal_axes_about(local_up(position_l, earth_radius))
 
 
+@compiled
 def horizontal_axes_about(up):
     """:func:`local_horizontal_axes` for a given unit local vertical ``up``."""
     ex = (1.0 - up[0] * up[0], -up[0] * up[1], -up[0] * up[2])
-    x_h = unit(ex, 'horizontal projection of the launch x axis')
+    x_h = normalized(ex)
     return x_h, up, cross(x_h, up)
 
 
@@ -289,25 +328,28 @@ def heading_angle(velocity_l, position_l, earth_radius):
     return heading_in(velocity_l, x_h, z_h)
 
 
+@compiled
 def heading_in(velocity_l, x_h, z_h):
     """:func:`heading_angle` from the local horizontal axes ``x_h``, ``z_h``."""
     return math.atan2(-dot(velocity_l, z_h), dot(velocity_l, x_h))
 
 
+@compiled
 def velocity_frame_axes(velocity_l, position_l, earth_radius):
     """Unbanked wind axes in L: ``(x = v/|v|, y = up perpendicular to v, z = x cross y)``."""
-    x_v = unit(velocity_l, 'velocity_L')
-    up = local_up(position_l, earth_radius)
+    x_v = normalized(velocity_l)
+    up = normalized(geocentric(position_l, earth_radius))
     return velocity_axes_about(x_v, up, dot(up, x_v))
 
 
+@compiled
 def velocity_axes_about(x_v, up, along):
     """Unbanked wind axes from the velocity direction ``x_v``, ``up`` and ``along = up . x_v``.
 
     ``y_v`` is ``up`` without its component along the velocity, normalised.
     """
-    y_v = unit((up[0] - along * x_v[0], up[1] - along * x_v[1], up[2] - along * x_v[2]),
-               'local vertical perpendicular to the velocity (vertical flight)')
+    y_v = normalized((up[0] - along * x_v[0], up[1] - along * x_v[1],
+                      up[2] - along * x_v[2]))
     return x_v, y_v, cross(x_v, y_v)
 
 
@@ -317,6 +359,7 @@ def bank_angle(c_lb, alpha, beta, velocity_l, position_l, earth_radius):
     return bank_about(c_lb, alpha, y_v, z_v)
 
 
+@compiled
 def lift_axis(c_lb, alpha):
     """The lift direction, body ``[sin a, cos a, 0]`` (W's y axis), in L."""
     sa, ca = math.sin(alpha), math.cos(alpha)
@@ -324,12 +367,14 @@ def lift_axis(c_lb, alpha):
             c_lb[2][0] * sa + c_lb[2][1] * ca)
 
 
+@compiled
 def bank_about(c_lb, alpha, y_v, z_v):
     """:func:`bank_angle` from the unbanked wind axes ``y_v``, ``z_v``."""
     lift_l = lift_axis(c_lb, alpha)
     return math.atan2(dot(lift_l, z_v), dot(lift_l, y_v))
 
 
+@compiled
 def dcm_lb_from_aero_bank(alpha, beta, bank, velocity_l, position_l, earth_radius):
     """``C_LB`` of the attitude with aero angles (alpha, beta) and bank for a velocity.
 
@@ -338,8 +383,9 @@ def dcm_lb_from_aero_bank(alpha, beta, bank, velocity_l, position_l, earth_radiu
     """
     x_v, y_v, z_v = velocity_frame_axes(velocity_l, position_l, earth_radius)
     cs, sn = math.cos(bank), math.sin(bank)
-    y_w = tuple(cs * y_v[i] + sn * z_v[i] for i in range(3))
-    z_w = tuple(-sn * y_v[i] + cs * z_v[i] for i in range(3))
+    y_w = (cs * y_v[0] + sn * z_v[0], cs * y_v[1] + sn * z_v[1], cs * y_v[2] + sn * z_v[2])
+    z_w = (-sn * y_v[0] + cs * z_v[0], -sn * y_v[1] + cs * z_v[1],
+           -sn * y_v[2] + cs * z_v[2])
     c_lw = ((x_v[0], y_w[0], z_w[0]), (x_v[1], y_w[1], z_w[1]), (x_v[2], y_w[2], z_w[2]))
     return mat_mul(c_lw, transpose(dcm_bw(alpha, beta)))
 

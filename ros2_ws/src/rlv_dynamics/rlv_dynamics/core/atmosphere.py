@@ -20,6 +20,9 @@ import math
 import os
 from importlib import resources
 
+import numpy as np
+from rlv_common.core.jit import compiled
+
 TABLE_FILE = 'us76_atmosphere.csv'
 TABLE_STEP = 100.0  # m
 TABLE_TOP = 81000.0  # m, the limit of ambiance
@@ -63,34 +66,28 @@ class US76Atmosphere:
         for k, h in enumerate(altitudes):
             if abs(h - k * self._step) > 1e-6:
                 raise ValueError(f'atmosphere table {path} is not uniform at row {k} ({h} m)')
-        self._ln_rho = ln_rho
-        self._sound = sound
+        self._ln_rho = np.array(ln_rho)
+        self._sound = np.array(sound)
         self._last = len(altitudes) - 1
         self.top = altitudes[-1]
         self.ceiling = max(float(extrapolation_ceiling), self.top)
         # Scale height of the top 1 km, used above the table (isothermal extrapolation).
         span = min(10, self._last)
         self._top_slope = (ln_rho[-1] - ln_rho[-1 - span]) / (span * self._step)
+        # The scalars of table_lookup after the two columns (the plant's compiled path).
+        self.lookup_scalars = np.array((self._step, self.top, self.ceiling, self._top_slope))
 
     def density_sound_speed(self, altitude):
         """Density [kg/m^3] and speed of sound [m/s] at geometric ``altitude`` [m]."""
-        x = altitude / self._step
-        k = int(x)
-        if 0 <= k < self._last and altitude >= 0.0:
-            f = x - k
-            ln_rho = self._ln_rho
-            sound = self._sound
-            return (math.exp(ln_rho[k] + f * (ln_rho[k + 1] - ln_rho[k])),
-                    sound[k] + f * (sound[k + 1] - sound[k]))
-        return self._outside(altitude)
+        rho, sound, inside = table_lookup(float(altitude), self._ln_rho, self._sound,
+                                          self.lookup_scalars)
+        if not inside:
+            raise self.range_error(altitude)
+        return rho, sound
 
-    def _outside(self, altitude):
-        if altitude == self.top:
-            return math.exp(self._ln_rho[-1]), self._sound[-1]
-        if self.top < altitude <= self.ceiling:
-            return (math.exp(self._ln_rho[-1] + self._top_slope * (altitude - self.top)),
-                    self._sound[-1])
-        raise AtmosphereRangeError(
+    def range_error(self, altitude):
+        """The `AtmosphereRangeError` naming ``altitude`` [m] and the model's range."""
+        return AtmosphereRangeError(
             f'altitude {altitude!r} m is outside the US76 model range [0, {self.ceiling}] m')
 
     def density(self, altitude):
@@ -100,6 +97,31 @@ class US76Atmosphere:
     def speed_of_sound(self, altitude):
         """Speed of sound [m/s] at ``altitude`` [m]."""
         return self.density_sound_speed(altitude)[1]
+
+
+@compiled
+def table_lookup(altitude, ln_rho, sound, scalars):
+    """``(rho, a, inside)`` at ``altitude`` [m] from the uniform table (the one implementation).
+
+    ``ln_rho`` and ``sound`` are the table's columns on the grid ``k * step`` from 0 m;
+    ``scalars = (step, top, ceiling, top_slope)``. Between nodes ln(rho) and a are linear;
+    above the top, up to the ceiling, ln(rho) continues with ``top_slope`` and a is held.
+    Outside [0, ceiling] (or NaN) ``inside`` is False and rho, a are NaN.
+    """
+    step, top, ceiling, top_slope = scalars[0], scalars[1], scalars[2], scalars[3]
+    last = ln_rho.shape[0] - 1
+    x = altitude / step
+    if altitude >= 0.0 and x < last:
+        k = int(x)
+        f = x - k
+        lr0 = ln_rho[k]
+        a0 = sound[k]
+        return math.exp(lr0 + f * (ln_rho[k + 1] - lr0)), a0 + f * (sound[k + 1] - a0), True
+    if altitude == top:
+        return math.exp(ln_rho[last]), sound[last], True
+    if top < altitude <= ceiling:
+        return math.exp(ln_rho[last] + top_slope * (altitude - top)), sound[last], True
+    return math.nan, math.nan, False
 
 
 def build_table(path, step=TABLE_STEP, top=TABLE_TOP):

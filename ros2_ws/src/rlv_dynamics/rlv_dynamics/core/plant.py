@@ -31,13 +31,15 @@ import math
 import numpy as np
 from rlv_common.core import frames
 from rlv_common.core.angles import unwrap_near
+from rlv_common.core.jit import compiled
 
+from rlv_dynamics.core import fast_dynamics as fd
 from rlv_dynamics.core.aerodynamics import AeroModel
-from rlv_dynamics.core.atmosphere import AtmosphereRangeError, US76Atmosphere
-from rlv_dynamics.core.fast_dynamics import make_derivative, OutOfAtmosphere
+from rlv_dynamics.core.atmosphere import US76Atmosphere
 from rlv_dynamics.core.initial_conditions import initial_state
 from rlv_dynamics.core.plant_config import DEG, PARAMETER_DEFAULTS, PlantConfig  # noqa: F401
-from rlv_dynamics.core.plant_outputs import plant_outputs, PlantOutputs  # noqa: F401
+from rlv_dynamics.core.plant_outputs import (O_ALTITUDE, output_vector,  # noqa: F401
+                                             outputs_from_vector, PlantOutputs)
 from rlv_dynamics.core.truth_terms import attitude_rates, lumped_terms
 from rlv_dynamics.core.vehicle import load_vehicle, VehicleFileError  # noqa: F401 (re-export)
 
@@ -77,30 +79,43 @@ class RLVPlant:
         self._limit = tuple(c.torque_limit)
         self._mu = c.earth_mu if c.gravity else 0.0
         self._re = c.earth_radius
-        self._f = make_derivative(self.aero, self.atmosphere, c.disturbance, self.inertia,
-                                  self.mass, self._mu, self._re, c.aero_enabled)
+        self.model, self.tables = fd.build_model(
+            self.aero, self.atmosphere, c.disturbance, self.inertia, self.inertia_nominal,
+            self.mass, self._mu, self._re, c.aero_enabled, self._limit)
         self.reset()
 
     # ------------------------------------------------------------------ state handling
     def reset(self):
         """Set the initial conditions of the configuration (step 0)."""
         position, velocity, q_lb = initial_state(self.config)
-        self._state = (*position, *velocity, *q_lb, *self.config.initial_angular_velocity)
+        # The state vector (r_L, v_L, q_LB, omega_B) and the unwrapped Euler angles
+        # (phi, psi, gamma, phi_known) advanced in place by the compiled functions.
+        self.x = np.array((*position, *velocity, *q_lb, *self.config.initial_angular_velocity))
+        self.euler = np.array((0.0, 0.0, self.config.initial_attitude[2], 0.0))
         self.step_index = 0
         self._time = 0.0
         self._dt_uniform = None
-        self._applied = (0.0, 0.0, 0.0)
-        self._k1_cache = None
-        self._phi_ref = None
-        self._gamma_ref = self.config.initial_attitude[2]
+        self._applied = np.zeros(3)
         self._outputs = None
-        self._unwrap_euler()
+        unwrap_euler(self.x, self.euler)
         return self.outputs()
 
     @property
     def state(self):
         """The 13 state scalars ``(r_L, v_L, q_LB, omega_B)`` as an ndarray (a copy)."""
-        return np.array(self._state)
+        return self.x.copy()
+
+    @property
+    def _state(self):
+        return tuple(self.x.tolist())
+
+    @_state.setter
+    def _state(self, values):
+        self.x[:] = values
+
+    @property
+    def _euler(self):
+        return tuple(self.euler[:3].tolist())
 
     @property
     def time(self):
@@ -117,20 +132,19 @@ class RLVPlant:
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(w)) and np.linalg.norm(q) > 0):
             raise PlantError(f'set_attitude needs a finite non-zero quaternion and finite '
                              f'rates, got {q.tolist()!r}, {w.tolist()!r}')
-        q = q / np.linalg.norm(q)
-        self._state = (*self._state[0:6], *q.tolist(), *w.tolist())
+        self.x[6:10] = q / np.linalg.norm(q)
+        self.x[10:13] = w
         self._outputs = None
-        self._k1_cache = None
-        self._unwrap_euler()
+        unwrap_euler(self.x, self.euler)
 
     def is_finite(self):
         """True when every state scalar is finite."""
-        return all(math.isfinite(v) for v in self._state)
+        return bool(np.isfinite(self.x).all())
 
     def clamp_torque(self, torque):
         """The torque the actuators apply: ``torque`` clipped to +-torque_limit per axis.
 
-        Returns a 3-tuple of floats [N m].
+        Returns an ndarray (3,) [N m] (``fast_dynamics.clamp_torque``).
 
         Raises
         ------
@@ -139,33 +153,33 @@ class RLVPlant:
         """
         try:
             m0, m1, m2 = torque
-            m0, m1, m2 = float(m0), float(m1), float(m2)
+            values = np.array((float(m0), float(m1), float(m2)))
         except (TypeError, ValueError):
             raise PlantError(f'torque must be 3 numbers [N m], got {torque!r}') from None
-        if not (math.isfinite(m0) and math.isfinite(m1) and math.isfinite(m2)):
-            raise PlantError(f'torque command is not finite: {[m0, m1, m2]!r} N m')
-        lx, ly, lz = self._limit
-        return (lx if m0 > lx else -lx if m0 < -lx else m0,
-                ly if m1 > ly else -ly if m1 < -ly else m1,
-                lz if m2 > lz else -lz if m2 < -lz else m2)
+        if not np.isfinite(values).all():
+            raise PlantError(f'torque command is not finite: {values.tolist()!r} N m')
+        return fd.clamp_torque(values, self.model)
 
     # ------------------------------------------------------------------ dynamics
-    def _derivative(self, t, s, mc):
-        """Time derivative of the 13-scalar state for the applied control torque ``mc``."""
-        try:
-            return self._f(t, s, mc)
-        except OutOfAtmosphere as err:
-            raise PlantError(f'step {self.step_index} (t = {t:.3f} s): {err}') from None
+    def _f(self, t, s, mc):
+        """Time derivative of a 13-scalar state for the applied control torque ``mc``."""
+        derivative, inside, altitude = fd.state_derivative(
+            float(t), np.asarray(s, dtype=float), np.asarray(mc, dtype=float), self.model,
+            self.tables)
+        if not inside:
+            raise self.atmosphere_error(altitude, t)
+        return derivative
 
-    def _first_stage(self, mc):
-        # k1 of RK4 = the derivative at the current step; truth_lumped_terms computes the
-        # same value, so it is cached per (step, torque).
-        key = (self.step_index, mc)
-        if self._k1_cache is not None and self._k1_cache[0] == key:
-            return self._k1_cache[1]
-        k1 = self._derivative(self._time, self._state, mc)
-        self._k1_cache = (key, k1)
-        return k1
+    def atmosphere_error(self, altitude, t=None):
+        """The `PlantError` of an altitude outside the atmosphere at this step."""
+        t = self._time if t is None else t
+        return PlantError(f'step {self.step_index} (t = {t:.3f} s): '
+                          f'{self.atmosphere.range_error(altitude)}')
+
+    def non_finite_error(self):
+        """The `PlantError` of a step whose result is not finite."""
+        return PlantError(f'step {self.step_index} (t = {self._time:.3f} s): the state '
+                          'became non-finite')
 
     def step(self, torque, dt):
         """Advance one step of ``dt`` [s] with RK4, the clamped ``torque`` held constant.
@@ -179,27 +193,17 @@ class RLVPlant:
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
             raise PlantError(f'dt must be a positive finite number of seconds, got {dt!r}')
         mc = self.clamp_torque(torque)
-        s, t, f = self._state, self._time, self._f
-        h2 = 0.5 * dt
-        k1 = self._first_stage(mc)
-        try:
-            k2 = f(t + h2, [a + h2 * b for a, b in zip(s, k1)], mc)
-            k3 = f(t + h2, [a + h2 * b for a, b in zip(s, k2)], mc)
-            k4 = f(t + dt, [a + dt * b for a, b in zip(s, k3)], mc)
-        except OutOfAtmosphere as err:
-            raise PlantError(f'step {self.step_index} (t = {t:.3f} s): {err}') from None
-        h6 = dt / 6.0
-        new = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-               for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)]
-        qw, qx, qy, qz = new[6:10]
-        qn = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        if not (qn > 0.0 and math.isfinite(sum(new))):
-            raise PlantError(f'step {self.step_index} (t = {t:.3f} s): the state became '
-                             'non-finite')
-        # Renormalise the quaternion (RK4 leaves the unit sphere by O(dt^5) per step).
-        new[6:10] = qw / qn, qx / qn, qy / qn, qz / qn
-        self._state = tuple(new)
+        status, altitude = fd.rk4_step(self.x, mc, self._time, float(dt), self.model,
+                                       self.tables)
+        if status == fd.STEP_OUT_OF_ATMOSPHERE:
+            raise self.atmosphere_error(altitude)
+        if status == fd.STEP_NON_FINITE:
+            raise self.non_finite_error()
         self._applied = mc
+        self.advance_clock(dt)
+
+    def advance_clock(self, dt):
+        """After a step of ``dt``: next step index, time, Euler angles; outputs invalid."""
         self.step_index += 1
         # Time as k * dt while the step is uniform (no accumulated rounding), else summed.
         if self.step_index == 1:
@@ -208,34 +212,24 @@ class RLVPlant:
             self._time = self.step_index * dt
         else:
             self._dt_uniform = None
-            self._time = t + dt
+            self._time = self._time + dt
         self._outputs = None
-        self._unwrap_euler()
+        unwrap_euler(self.x, self.euler)
 
     @property
     def applied_torque(self):
         """Control torque applied over the last step (clamped) [N m], ndarray (3,)."""
         return np.array(self._applied)
 
-    def _unwrap_euler(self):
-        # Pitch and roll are kept continuous step to step: the paper's initial roll sits
-        # exactly at +-180 deg, where atan2 would jump by 360 deg.
-        phi, psi, gamma = frames.euler_from_quaternion(self._state[6:10])
-        if self._phi_ref is not None:
-            phi = unwrap_near(phi, self._phi_ref)
-        gamma = unwrap_near(gamma, self._gamma_ref)
-        self._phi_ref, self._gamma_ref = phi, gamma
-        self._euler = (phi, psi, gamma)
-
     # ------------------------------------------------------------------ outputs
     def outputs(self):
         """``PlantOutputs`` of the current step (computed once per step, then cached)."""
         if self._outputs is None:
-            try:
-                self._outputs = plant_outputs(self._state, self._euler, self.step_index,
-                                              self._time, self._re, self.atmosphere)
-            except AtmosphereRangeError as err:
-                raise PlantError(f'step {self.step_index}: {err}') from None
+            out, inside = output_vector(self.x, self.euler, self.model, self.tables)
+            if not inside:
+                raise PlantError(f'step {self.step_index}: '
+                                 f'{self.atmosphere.range_error(out[O_ALTITUDE])}')
+            self._outputs = outputs_from_vector(out, self.step_index, self._time)
         return self._outputs
 
     def attitude_rate(self, torque=(0.0, 0.0, 0.0)):
@@ -249,7 +243,7 @@ class RLVPlant:
             ``(dOmega_dt, domega_dt)``.
         """
         mc = self.clamp_torque(torque)
-        d_att, d_omega, _ = attitude_rates(self._state, self._first_stage(mc))
+        d_att, d_omega, _ = attitude_rates(self.x, self._f(self._time, self.x, mc))
         return np.array(d_att), np.array(d_omega)
 
     def truth_lumped_terms(self, torque):
@@ -265,6 +259,26 @@ class RLVPlant:
             ``(df_true, dd_true)``, shape (3,) each.
         """
         mc = self.clamp_torque(torque)
-        df_true, dd_true = lumped_terms(self._state, self._first_stage(mc), self._euler,
-                                        self.inertia_nominal, mc)
-        return np.array(df_true), np.array(dd_true)
+        return truth_at(self.x, self.euler, mc, self._time, self.model, self.tables)
+
+
+@compiled
+def unwrap_euler(state, euler):
+    """Euler angles of ``q_LB`` into ``euler = (phi, psi, gamma, phi_known)``, in place.
+
+    Pitch and roll are kept continuous step to step (the 2 pi-branch nearest the previous
+    value; pitch from the first call on): the paper's initial roll sits exactly at
+    +-180 deg, where atan2 would jump by 360 deg.
+    """
+    phi, psi, gamma = frames.euler_from_quaternion((state[6], state[7], state[8], state[9]))
+    if euler[3] != 0.0:
+        phi = unwrap_near(phi, euler[0])
+    euler[0], euler[1], euler[2] = phi, psi, unwrap_near(gamma, euler[2])
+    euler[3] = 1.0
+
+
+@compiled
+def truth_at(state, euler, torque, t, model, tables):
+    """``(Df_true, Dd_true)`` of eq. (3) at a state for the applied torque (ndarrays (3,))."""
+    derivative, _, _ = fd.state_derivative(t, state, torque, model, tables)
+    return lumped_terms(state, derivative, euler, model, torque)

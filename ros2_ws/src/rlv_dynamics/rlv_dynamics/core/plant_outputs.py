@@ -1,13 +1,23 @@
 """What the truth model publishes for one step: :class:`PlantOutputs` from the state.
 
 Every angle is derived from the 13-scalar state ``(r_L, v_L, q_LB, omega_B)`` with the
-named functions of :mod:`rlv_common.core.frames` (docs/plant.md sec. 2).
+named functions of :mod:`rlv_common.core.frames` (docs/plant.md sec. 2), in the compiled
+:func:`output_vector` (layout ``O_*``); :func:`outputs_from_vector` names its entries.
 """
 import dataclasses
 import math
 
 import numpy as np
 from rlv_common.core import frames
+from rlv_common.core.jit import compiled
+
+from rlv_dynamics.core.atmosphere import table_lookup
+from rlv_dynamics.core.fast_dynamics import M_RE
+
+# Layout of the output vector.
+(O_ALPHA, O_BETA, O_GAMMA, O_WX, O_WY, O_WZ, O_PHI, O_PSI, O_ROLL) = range(9)
+O_POSITION, O_VELOCITY_L, O_VELOCITY_B, O_Q = 9, 12, 15, 18
+O_MACH, O_QBAR, O_ALTITUDE, O_SPEED, O_THETA, O_HEADING, O_BANK, OUTPUT_SIZE = range(22, 30)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,46 +67,71 @@ class PlantOutputs:
     bank_angle: float
 
 
-def plant_outputs(state, euler_angles, step, time, earth_radius, atmosphere):
-    """:class:`PlantOutputs` of a state.
+@compiled
+def output_vector(state, euler, model, tables):
+    """``(out, inside)``: the outputs of a state as a vector (layout ``O_*``).
 
     Parameters
     ----------
-    state : sequence of 13 floats
+    state : ndarray (13,)
         ``(r_L, v_L, q_LB, omega_B)``.
-    euler_angles : tuple of 3 floats
+    euler : ndarray (>= 3,)
         (phi, psi, gamma), unwrapped by the caller (continuous over the flight).
-    step, time : int, float
-    earth_radius : float
-        [m]
-    atmosphere : US76Atmosphere
-        Its ``density_sound_speed`` may raise ``AtmosphereRangeError``.
+    model, tables
+        The compiled plant's model vector and ``PlantTables`` (fast_dynamics).
+
+    ``inside`` is False when the altitude is outside the atmosphere model (Mach and the
+    dynamic pressure are then NaN).
     """
-    position, velocity, q_lb = tuple(state[0:3]), tuple(state[3:6]), tuple(state[6:10])
+    earth_radius = model[M_RE]
+    position = (state[0], state[1], state[2])
+    velocity = (state[3], state[4], state[5])
+    q_lb = (state[6], state[7], state[8], state[9])
     centre_to_vehicle = frames.geocentric(position, earth_radius)
     altitude = frames.norm(centre_to_vehicle) - earth_radius
-    up = frames.unit(centre_to_vehicle, 'position_L')
+    up = frames.normalized(centre_to_vehicle)
     speed = frames.norm(velocity)
-    rho, sound = atmosphere.density_sound_speed(altitude)
+    rho, sound, inside = table_lookup(altitude, tables.ln_rho, tables.sound,
+                                      tables.atmosphere_scalars)
     c_lb = frames.dcm_from_quaternion(q_lb)
     v_b = frames.transpose_times(c_lb, velocity)
     alpha, beta = frames.alpha_beta(v_b, speed)
-    phi, psi, gamma = euler_angles
     x_h, _, z_h = frames.horizontal_axes_about(up)
     sin_theta = frames.dot(velocity, up) / speed
     theta = math.asin(frames.clamp_unit(sin_theta))
     heading = frames.heading_in(velocity, x_h, z_h)
-    _, y_v, z_v = frames.velocity_axes_about(frames.unit(velocity, 'velocity_L'), up,
-                                             sin_theta)
+    _, y_v, z_v = frames.velocity_axes_about(frames.normalized(velocity), up, sin_theta)
     bank = frames.bank_about(c_lb, alpha, y_v, z_v)
+    out = np.empty(OUTPUT_SIZE)
+    out[O_ALPHA], out[O_BETA], out[O_GAMMA] = alpha, beta, euler[2]
+    out[O_PHI], out[O_PSI], out[O_ROLL] = euler[0], euler[1], euler[2]
+    for i in range(3):
+        out[O_WX + i] = state[10 + i]
+        out[O_POSITION + i] = position[i]
+        out[O_VELOCITY_L + i] = velocity[i]
+        out[O_VELOCITY_B + i] = v_b[i]
+    for i in range(4):
+        out[O_Q + i] = q_lb[i]
+    out[O_MACH] = speed / sound
+    out[O_QBAR] = 0.5 * rho * speed * speed
+    out[O_ALTITUDE], out[O_SPEED], out[O_THETA] = altitude, speed, theta
+    out[O_HEADING], out[O_BANK] = heading, bank
+    return out, inside
+
+
+def outputs_from_vector(out, step, time):
+    """:class:`PlantOutputs` of an output vector (copies of its slices)."""
+    values = out.tolist()
     array = np.array
     return PlantOutputs(
         step=step, time=time,
-        attitude=array((alpha, beta, gamma)),
-        angular_velocity=array(state[10:13]),
-        euler_angles=array((phi, psi, gamma)),
-        position_L=array(position), velocity_L=array(velocity),
-        velocity_B=array(v_b), orientation_q_LB=array(q_lb),
-        mach=speed / sound, dynamic_pressure=0.5 * rho * speed * speed,
-        altitude=altitude, speed=speed, flight_path_angle=theta, heading=heading,
-        bank_angle=bank)
+        attitude=array(values[O_ALPHA:O_ALPHA + 3]),
+        angular_velocity=array(values[O_WX:O_WX + 3]),
+        euler_angles=array(values[O_PHI:O_PHI + 3]),
+        position_L=array(values[O_POSITION:O_POSITION + 3]),
+        velocity_L=array(values[O_VELOCITY_L:O_VELOCITY_L + 3]),
+        velocity_B=array(values[O_VELOCITY_B:O_VELOCITY_B + 3]),
+        orientation_q_LB=array(values[O_Q:O_Q + 4]),
+        mach=values[O_MACH], dynamic_pressure=values[O_QBAR], altitude=values[O_ALTITUDE],
+        speed=values[O_SPEED], flight_path_angle=values[O_THETA],
+        heading=values[O_HEADING], bank_angle=values[O_BANK])
