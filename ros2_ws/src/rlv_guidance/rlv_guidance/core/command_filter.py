@@ -10,6 +10,7 @@ are bounded by the input: for a step of size U the peak rate is ``U omega_n / e`
 ``omega_n dt < 1`` (checked on entry).
 """
 import numpy as np
+from rlv_common.core.jit import compiled
 
 
 class CommandFilter:
@@ -26,37 +27,45 @@ class CommandFilter:
         if not np.all(np.isfinite(self.natural_frequency)) or np.any(self.natural_frequency <= 0):
             raise ValueError(f'natural_frequency must be positive and finite, got '
                              f'{self.natural_frequency.tolist()}')
-        self._wn = tuple(float(w) for w in self.natural_frequency)
-        self._x = [0.0] * len(self._wn)   # command x (plain floats: the per-step path)
-        self._v = [0.0] * len(self._wn)   # its rate dx/dt
+        self.dim = self.natural_frequency.shape[0]
+        # Filter state [x (dim), dx/dt (dim)], advanced in place by filter_step.
+        self.state = np.zeros(2 * self.dim)
 
     @property
     def value(self):
         """The filtered command x, a new ndarray."""
-        return np.array(self._x)
+        return self.state[:self.dim].copy()
 
     @property
     def rate(self):
         """Its rate dx/dt, a new ndarray."""
-        return np.array(self._v)
+        return self.state[self.dim:].copy()
 
     def reset(self, value, rate=None):
         """Start at ``value`` (rate 0 unless given): no initial command transient."""
         x = np.array(value, dtype=float).reshape(self.natural_frequency.shape)
         v = np.zeros_like(x) if rate is None else np.array(rate, dtype=float).reshape(x.shape)
-        self._x, self._v = x.tolist(), v.tolist()
+        self.state[:self.dim], self.state[self.dim:] = x, v
+
+    def check_dt(self, dt):
+        """Raise ValueError unless ``0 < dt < 1/natural_frequency`` (forward Euler stable)."""
+        if not dt > 0.0 or any(w * dt >= 1.0 for w in self.natural_frequency.tolist()):
+            raise ValueError(f'dt = {dt!r} s must be > 0 and < 1/natural_frequency')
 
     def update(self, raw, dt):
         """Advance one step of ``dt`` towards the raw command ``raw`` (forward Euler)."""
+        self.check_dt(dt)
         raw = np.asarray(raw, dtype=float).reshape(self.natural_frequency.shape)
-        self.update_floats(raw.tolist(), dt)
+        filter_step(self.state, self.natural_frequency, raw, float(dt))
 
-    def update_floats(self, raw, dt):
-        """`update` with ``raw`` a sequence of floats (same arithmetic, element by element)."""
-        if not dt > 0.0 or any(w * dt >= 1.0 for w in self._wn):
-            raise ValueError(f'dt = {dt!r} s must be > 0 and < 1/natural_frequency')
-        x, v = self._x, self._v
-        for i, wn in enumerate(self._wn):
-            accel = wn * wn * (raw[i] - x[i]) - 2.0 * wn * v[i]
-            x[i] = x[i] + dt * v[i]
-            v[i] = v[i] + dt * accel
+
+@compiled
+def filter_step(state, natural_frequency, raw, dt):
+    """One forward-Euler step of the filter, ``state = [x, dx/dt]`` updated in place."""
+    dim = natural_frequency.shape[0]
+    for i in range(dim):
+        wn = natural_frequency[i]
+        x, v = state[i], state[dim + i]
+        accel = wn * wn * (raw[i] - x) - 2.0 * wn * v
+        state[i] = x + dt * v
+        state[dim + i] = v + dt * accel

@@ -27,11 +27,13 @@ import dataclasses
 import math
 
 import numpy as np
-from rlv_common.core.params import ParamFileError
 from rlv_common.core import frames
+from rlv_common.core.angles import unwrap_near
+from rlv_common.core.jit import compiled
+from rlv_common.core.params import ParamFileError
 
-from rlv_guidance.core.command_filter import CommandFilter
-from rlv_guidance.core.profile import (alpha_schedule, bank_schedule, DEFAULT_ALPHA_DEG,
+from rlv_guidance.core.command_filter import CommandFilter, filter_step
+from rlv_guidance.core.profile import (alpha_schedule, interpolate, bank_schedule, DEFAULT_ALPHA_DEG,
                                        DEFAULT_ALPHA_MACH, DEFAULT_BANK_DEG, DEFAULT_BANK_TIME,
                                        ScheduleError)
 
@@ -120,23 +122,21 @@ class GuidanceConfig:
         return config
 
 
+# Guidance state vector: roll reference, raw command (3), step index.
+G_ROLL_REF, G_RAW, G_STEP, GUIDANCE_STATE_SIZE = 0, 1, 4, 5
+# Configuration vector: beta_d, Earth radius, dt.
+C_BETA, C_EARTH_RADIUS, C_DT, GUIDANCE_CONFIG_SIZE = 0, 1, 2, 3
+
+
 def _vector(value, size, name):
-    array = np.asarray(value, dtype=float).reshape(-1)
-    if array.shape != (size,) or not np.all(np.isfinite(array)):
+    """``value`` as a float64 array of ``size`` finite numbers, or `GuidanceError`."""
+    try:
+        array = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        array = np.empty(0)
+    if array.shape != (size,) or not np.isfinite(array).all():
         raise GuidanceError(f'{name} must be {size} finite numbers, got {value!r}')
     return array
-
-
-def _floats(value, size, name):
-    """``value`` as a tuple of ``size`` finite floats (the per-step path: no ndarray work)."""
-    try:
-        values = tuple(float(v) for v in (value.tolist() if hasattr(value, 'tolist')
-                                          else value))
-    except (TypeError, ValueError):
-        values = ()
-    if len(values) != size or not all(math.isfinite(v) for v in values):
-        raise GuidanceError(f'{name} must be {size} finite numbers, got {value!r}')
-    return values
 
 
 class Guidance:
@@ -153,9 +153,16 @@ class Guidance:
         self.alpha_of_mach = alpha_schedule(c.alpha_mach, c.alpha_deg)
         self.bank_of_time = bank_schedule(c.bank_time, c.bank_deg)
         self.filter = CommandFilter(c.natural_frequency)
-        self.step_index = 0
-        self._roll_ref = c.roll_reference
-        self._raw = (0.0, 0.0, 0.0)
+        self.schedules = (self.alpha_of_mach.x_array, self.alpha_of_mach.y_array,
+                          self.bank_of_time.x_array, self.bank_of_time.y_array)
+        self.config_vector = np.array((c.beta, c.earth_radius, c.dt))
+        self.state = np.zeros(GUIDANCE_STATE_SIZE)
+        self.state[G_ROLL_REF] = c.roll_reference
+
+    @property
+    def step_index(self):
+        """Guidance step k."""
+        return int(self.state[G_STEP])
 
     @property
     def time(self):
@@ -172,56 +179,93 @@ class Guidance:
 
         Also returns the bank command [rad] used for gamma.
         """
-        command, bank = self._raw_floats(mach, position_l, orientation_q_lb, velocity_b, time)
-        return np.array(command), bank
+        inputs = self._inputs(mach, position_l, orientation_q_lb, velocity_b)
+        alpha, beta, gamma, bank = raw_command(*inputs, float(time), self.state[G_ROLL_REF],
+                                               self.config_vector, self.schedules)
+        return np.array((alpha, beta, gamma)), bank
 
-    def _raw_floats(self, mach, position_l, orientation_q_lb, velocity_b, time):
-        """`raw` on plain floats: ``((alpha, beta, gamma), bank)``."""
+    def _inputs(self, mach, position_l, orientation_q_lb, velocity_b):
+        """Validated inputs of the compiled functions (float, arrays)."""
         mach = float(mach)
         if not math.isfinite(mach):
             raise GuidanceError(f'mach must be finite, got {mach!r}')
-        position = _floats(position_l, 3, 'position_L')
-        w, x, y, z = _floats(orientation_q_lb, 4, 'orientation_q_LB')
-        v_b = _floats(velocity_b, 3, 'velocity_B')
-        q_norm = math.sqrt(w * w + x * x + y * y + z * z)
-        if not q_norm > 0.0:
+        q_lb = _vector(orientation_q_lb, 4, 'orientation_q_LB')
+        if not np.dot(q_lb, q_lb) > 0.0:
             raise GuidanceError(f'orientation_q_LB must be non-zero, got {orientation_q_lb!r}')
-        q_lb = (w / q_norm, x / q_norm, y / q_norm, z / q_norm)
-        velocity_l = frames.mat_vec(frames.dcm_from_quaternion(q_lb), v_b)
-        alpha = self.alpha_of_mach(mach)
-        beta = self.config.beta
-        bank = self.bank_of_time(time)
-        c_lb = frames.dcm_lb_from_aero_bank(alpha, beta, bank, velocity_l, position,
-                                            self.config.earth_radius)
-        # Roll of C_BL = C_LB^T (frames.euler_from_dcm_bl): atan2(C_BL[1][2], C_BL[2][2]).
-        gamma = math.atan2(c_lb[2][1], c_lb[2][2])
-        gamma = frames.unwrap_near(gamma, self._roll_ref)
-        return (alpha, beta, gamma), bank
+        return (mach, _vector(position_l, 3, 'position_L'), q_lb,
+                _vector(velocity_b, 3, 'velocity_B'))
 
     def reset(self, mach, position_l, orientation_q_lb, velocity_b):
         """Restart at step 0: the filter starts on the raw command (zero rate)."""
-        self.step_index = 0
-        self._roll_ref = self.config.roll_reference
-        raw, _ = self._raw_floats(mach, position_l, orientation_q_lb, velocity_b, 0.0)
-        self._roll_ref = raw[2]
-        self._raw = raw
-        self.filter.reset(raw)
+        inputs = self._inputs(mach, position_l, orientation_q_lb, velocity_b)
+        self.state[G_STEP] = 0.0
+        self.state[G_ROLL_REF] = self.config.roll_reference
+        alpha, beta, gamma, _ = raw_command(*inputs, 0.0, self.state[G_ROLL_REF],
+                                            self.config_vector, self.schedules)
+        self.state[G_ROLL_REF] = gamma
+        self.state[G_RAW:G_RAW + 3] = alpha, beta, gamma
+        self.filter.reset((alpha, beta, gamma))
 
     def update(self, mach, position_l, orientation_q_lb, velocity_b, dt):
         """Advance from step k to k+1 with the plant outputs of step k (odometry, Mach)."""
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
             raise GuidanceError(f'dt must be a positive number of seconds, got {dt!r}')
-        raw, _ = self._raw_floats(mach, position_l, orientation_q_lb, velocity_b, self.time)
-        self._roll_ref = raw[2]
-        self._raw = raw
-        self.filter.update_floats(raw, dt)
-        self.step_index += 1
+        self.filter.check_dt(dt)
+        inputs = self._inputs(mach, position_l, orientation_q_lb, velocity_b)
+        guidance_step(self.state, self.filter.state, self.filter.natural_frequency, *inputs,
+                      float(dt), self.config_vector, self.schedules)
 
     @property
     def raw_command(self):
         """The raw command of the last reset/update, ndarray (3,) [rad]."""
-        return np.array(self._raw)
+        return self.state[G_RAW:G_RAW + 3].copy()
 
     @raw_command.setter
     def raw_command(self, value):
-        self._raw = tuple(float(v) for v in value)
+        self.state[G_RAW:G_RAW + 3] = [float(v) for v in value]
+
+
+@compiled
+def raw_command(mach, position_l, orientation_q_lb, velocity_b, time, roll_reference, config,
+                schedules):
+    """Raw command ``(alpha, beta, gamma, bank)`` [rad] of step k (module docstring).
+
+    alpha from the Mach schedule, beta = beta_d, the bank from the time schedule and gamma the
+    Euler roll of the attitude with these aero angles and bank for the current velocity
+    direction and local vertical, on the 2 pi-branch nearest ``roll_reference``.
+    """
+    alpha_mach, alpha_rad, bank_time, bank_rad = schedules
+    w, x, y, z = orientation_q_lb[0], orientation_q_lb[1], orientation_q_lb[2], \
+        orientation_q_lb[3]
+    q_norm = math.sqrt(w * w + x * x + y * y + z * z)
+    q_lb = (w / q_norm, x / q_norm, y / q_norm, z / q_norm)
+    v_b = (velocity_b[0], velocity_b[1], velocity_b[2])
+    velocity_l = frames.mat_vec(frames.dcm_from_quaternion(q_lb), v_b)
+    alpha = interpolate(alpha_mach, alpha_rad, mach)
+    beta = config[C_BETA]
+    bank = interpolate(bank_time, bank_rad, time)
+    position = (position_l[0], position_l[1], position_l[2])
+    c_lb = frames.dcm_lb_from_aero_bank(alpha, beta, bank, velocity_l, position,
+                                        config[C_EARTH_RADIUS])
+    # Roll of C_BL = C_LB^T (frames.euler_from_dcm_bl): atan2(C_BL[1][2], C_BL[2][2]).
+    gamma = unwrap_near(math.atan2(c_lb[2][1], c_lb[2][2]), roll_reference)
+    return alpha, beta, gamma, bank
+
+
+@compiled
+def guidance_step(state, filter_state, natural_frequency, mach, position_l, orientation_q_lb,
+                  velocity_b, dt, config, schedules):
+    """Advance the guidance from step k to k+1 (state vectors updated in place).
+
+    The raw command of step k (at ``t_k = k dt``) becomes the roll reference of the next
+    step and drives one forward-Euler step of the command filter.
+    """
+    time = state[G_STEP] * config[C_DT]
+    alpha, beta, gamma, _ = raw_command(mach, position_l, orientation_q_lb, velocity_b, time,
+                                        state[G_ROLL_REF], config, schedules)
+    state[G_ROLL_REF] = gamma
+    state[G_RAW], state[G_RAW + 1], state[G_RAW + 2] = alpha, beta, gamma
+    raw = np.empty(3)
+    raw[0], raw[1], raw[2] = alpha, beta, gamma
+    filter_step(filter_state, natural_frequency, raw, dt)
+    state[G_STEP] += 1.0

@@ -4,8 +4,10 @@ Both are piecewise-linear tables held constant beyond their ends. The defaults a
 notes' alpha corridor (20, 51.2452 deg), (10, 45), (6, 30), (3, 20) in (Mach, deg) and the bank
 profile of docs/guidance.md (tuned with ``rlv_guidance.core.trajectory_check``).
 """
-import bisect
 import math
+
+import numpy as np
+from rlv_common.core.jit import compiled
 
 
 class ScheduleError(ValueError):
@@ -38,15 +40,22 @@ class PiecewiseLinear:
         if any(b <= a for a, b in zip(self.xs, self.xs[1:])):
             raise ScheduleError(f'{name}: x breakpoints must increase strictly, got {self.xs}')
         self.name = name
+        self.x_array, self.y_array = np.array(self.xs), np.array(self.ys)
 
     def __call__(self, x):
-        xs, ys = self.xs, self.ys
-        if x <= xs[0]:
-            return ys[0]
-        if x >= xs[-1]:
-            return ys[-1]
-        i = bisect.bisect_right(xs, x) - 1
-        return ys[i] + (x - xs[i]) / (xs[i + 1] - xs[i]) * (ys[i + 1] - ys[i])
+        return interpolate(self.x_array, self.y_array, float(x))
+
+
+@compiled
+def interpolate(xs, ys, x):
+    """``y(x)`` of the table ``(xs, ys)``: linear between breakpoints, constant beyond."""
+    last = xs.shape[0] - 1
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[last]:
+        return ys[last]
+    i = np.searchsorted(xs, x, side='right') - 1
+    return ys[i] + (x - xs[i]) / (xs[i + 1] - xs[i]) * (ys[i + 1] - ys[i])
 
 
 DEFAULT_ALPHA_MACH = (3.0, 6.0, 10.0, 20.0)
