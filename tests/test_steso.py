@@ -4,6 +4,7 @@ import pytest
 from scipy.optimize import brentq
 
 from rlv_common.core.params import ParamFileError
+from rlv_observer.core.eso import K_SIGN
 from rlv_observer.core.steso import signed_power, STESO, STESOGains
 
 GAINS = STESOGains(beta_1=5.0, beta_2=20.0, beta_3=1.5, beta_4=150.0, a=0.5)
@@ -35,9 +36,9 @@ def test_corrections_are_eq_42_with_the_sign_of_the_error():
 def test_printed_signs_diverge_and_fixed_signs_converge():
     """The erratum of eq. (42): with the printed signs the error grows without bound."""
     class PrintedSTESO(STESO):
-        def corrections(self, error):
-            c1, c2 = super().corrections(error)
-            return -c1, -c2
+        def __init__(self, gains, dim):
+            super().__init__(gains, dim)
+            self.gains_vector[K_SIGN] = -1.0     # the corrections of eq. (42) as printed
     level = 0.408
     _, fixed = _run(STESO(GAINS, 1), lambda t: level, lambda t: np.array([level * t]), 3.0)
     with np.errstate(all='ignore'):

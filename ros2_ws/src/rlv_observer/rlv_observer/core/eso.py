@@ -20,14 +20,23 @@ with an artificial estimation error (documented in docs/observers.md). Before th
 update :attr:`estimate_error_state` is zeros.
 
 Inputs and outputs are float64 arrays of shape ``(dim,)``; dim is 3 (vehicle) or 1 (SISO).
-For dim 3 the update runs on plain floats (``update_floats``, subclasses' ``corrections3``);
-the NumPy ``corrections`` are the readable reference and serve dim 1.
+The step is compiled (:func:`eso_step`, :mod:`rlv_common.core.jit`) on the observer's state
+vector ``[z_hat (dim), d_hat (dim), E (dim), initialised]`` and its gains vector (layout
+``K_*``: the kind, the sign of the corrections and the gains), so the reference loop, the
+nodes and the benchmarks run the same machine code; :func:`corrections_of` holds both
+observers' corrections.
 """
 import math
 
 import numpy as np
 
+from rlv_common.core.jit import compiled
 from rlv_common.core.vectors import floats3 as _floats3
+
+# Gains vector: kind, sign of the corrections (+1 stabilising; -1 the printed eq. 42),
+# beta_1..beta_4, and the shape parameters a, b (SESO: sigmoid a, b; STESO: exponent a).
+K_KIND, K_SIGN, K_BETA_1, K_BETA_2, K_BETA_3, K_BETA_4, K_A, K_B, GAINS_SIZE = range(9)
+KIND_SESO, KIND_STESO = 0.0, 1.0
 
 
 class ObserverInputError(ValueError):
@@ -58,7 +67,7 @@ def check_dt(dt):
 
 
 class ExtendedStateObserver:
-    """Second-order ESO advanced by forward Euler; subclasses define the corrections.
+    """Second-order ESO advanced by forward Euler; subclasses set the gains vector.
 
     Parameters
     ----------
@@ -70,6 +79,9 @@ class ExtendedStateObserver:
         if dim not in (1, 3):
             raise ObserverInputError(f'observer dim must be 1 or 3, got {dim!r}')
         self.dim = int(dim)
+        if not hasattr(self, 'gains_vector'):
+            self.gains_vector = np.zeros(GAINS_SIZE)
+        self.state = np.zeros(3 * self.dim + 1)
         self.reset()
 
     def reset(self, initial_estimate=None, initial_disturbance=None):
@@ -82,39 +94,36 @@ class ExtendedStateObserver:
         initial_disturbance : array_like, shape (dim,), optional
             Disturbance estimate at step 0 (default zeros).
         """
-        self._initialised = initial_estimate is not None
-        z_hat = (np.zeros(self.dim) if initial_estimate is None
-                 else as_vector(initial_estimate, self.dim, 'initial_estimate'))
-        d_hat = (np.zeros(self.dim) if initial_disturbance is None
-                 else as_vector(initial_disturbance, self.dim, 'initial_disturbance'))
-        # Plain floats: the per-step path never touches numpy.
-        self._z_hat = tuple(z_hat.tolist())
-        self._d_hat = tuple(d_hat.tolist())
-        self._last_error = (0.0,) * self.dim
+        n = self.dim
+        self.state[:] = 0.0
+        if initial_estimate is not None:
+            self.state[:n] = as_vector(initial_estimate, n, 'initial_estimate')
+            self.state[3 * n] = 1.0
+        if initial_disturbance is not None:
+            self.state[n:2 * n] = as_vector(initial_disturbance, n, 'initial_disturbance')
 
     @property
     def last_error(self):
         """Estimation error E = z_hat - z of the last update, shape (dim,)."""
-        return np.array(self._last_error)
+        return self.state[2 * self.dim:3 * self.dim].copy()
 
     @property
     def estimate_error_state(self):
         """Estimate z_hat of the error state (z11_hat / z21_hat), shape (dim,)."""
-        return np.array(self._z_hat)
+        return self.state[:self.dim].copy()
 
     @property
     def disturbance_estimate(self):
         """Extended state z12_hat / z22_hat: the estimate of Delta f / Delta d, shape (dim,)."""
-        return np.array(self._d_hat)
+        return self.state[self.dim:2 * self.dim].copy()
 
     def corrections(self, error):
-        """Return ``(c_1, c_2)`` for the estimation error ``E = z_hat - z``; see subclasses."""
-        raise NotImplementedError
-
-    def corrections3(self, e0, e1, e2):
-        """:meth:`corrections` of a 3-vector error on floats: two tuples of 3 floats."""
-        c1, c2 = self.corrections(np.array((e0, e1, e2)))
-        return tuple(c1.tolist()), tuple(c2.tolist())
+        """``(c_1, c_2)`` for the estimation error ``E = z_hat - z`` (elementwise arrays)."""
+        error = np.asarray(error, dtype=float)
+        pairs = [corrections_of(self.gains_vector, float(e)) for e in error.reshape(-1)]
+        c1 = np.array([p[0] for p in pairs]).reshape(error.shape)
+        c2 = np.array([p[1] for p in pairs]).reshape(error.shape)
+        return c1, c2
 
     def update(self, z_measured, model_rate, dt):
         """Advance the estimates from step k to k+1 (forward Euler).
@@ -134,43 +143,55 @@ class ExtendedStateObserver:
         numpy.ndarray, shape (dim,)
             The disturbance estimate for step k+1.
         """
-        if self.dim == 3:
-            return np.array(self.update_floats(floats3(z_measured, 'z_measured'),
-                                               floats3(model_rate, 'model_rate'),
-                                               check_dt(dt)))
         z_measured = as_vector(z_measured, self.dim, 'z_measured')
         model_rate = as_vector(model_rate, self.dim, 'model_rate')
-        dt = check_dt(dt)
-        if not self._initialised:
-            self._z_hat = tuple(z_measured.tolist())
-            self._initialised = True
-        z_hat, d_hat = np.array(self._z_hat), np.array(self._d_hat)
-        error = z_hat - z_measured
-        correction_1, correction_2 = self.corrections(error)
-        z_hat_next = z_hat + dt * (model_rate + d_hat - correction_1)
-        d_hat = d_hat - dt * correction_2
-        self._z_hat, self._d_hat = tuple(z_hat_next.tolist()), tuple(d_hat.tolist())
-        self._last_error = tuple(error.tolist())
-        return d_hat.copy()
+        return eso_step(self.state, self.gains_vector, z_measured, model_rate, check_dt(dt))
 
-    def update_floats(self, z_measured, model_rate, dt):
-        """:meth:`update` for dim 3 on validated floats; returns the estimate as a tuple."""
-        if not self._initialised:
-            self._z_hat = z_measured
-            self._initialised = True
-        z0, z1, z2 = self._z_hat
-        d0, d1, d2 = self._d_hat
-        e0, e1, e2 = z0 - z_measured[0], z1 - z_measured[1], z2 - z_measured[2]
-        c1, c2 = self.corrections3(e0, e1, e2)
-        self._z_hat = (z0 + dt * (model_rate[0] + d0 - c1[0]),
-                       z1 + dt * (model_rate[1] + d1 - c1[1]),
-                       z2 + dt * (model_rate[2] + d2 - c1[2]))
-        self._d_hat = d_hat = (d0 - dt * c2[0], d1 - dt * c2[1], d2 - dt * c2[2])
-        self._last_error = (e0, e1, e2)
-        return d_hat
+
+@compiled
+def corrections_of(gains, error):
+    """``(c_1, c_2)`` of one error component E, with the sign of E (times ``K_SIGN``).
+
+    SESO (eqs. 5/15): ``(beta_1 sigm(E), beta_2 sigm(E))``, ``sigm(E) = (a/2) tanh(b E/2)``
+    (:func:`rlv_observer.core.sigmoid.sigm_scalar`). STESO (eq. 42, stabilising signs):
+    ``(beta_1 sig^((a+1)/2)(E) + beta_2 E, beta_3 sig^a(E) + beta_4 E)``,
+    ``sig^p(x) = |x|^p sign(x)``.
+    """
+    sign = gains[K_SIGN]
+    if gains[K_KIND] == KIND_SESO:
+        # math.tanh saturates at +-1 without overflow, as sigmoid.sigm's clipped tanh.
+        value = 0.5 * gains[K_A] * math.tanh(0.5 * gains[K_B] * error)
+        return sign * (gains[K_BETA_1] * value), sign * (gains[K_BETA_2] * value)
+    p1, p2 = 0.5 * (gains[K_A] + 1.0), gains[K_A]
+    c1 = gains[K_BETA_1] * math.copysign(abs(error) ** p1, error) + gains[K_BETA_2] * error
+    c2 = gains[K_BETA_3] * math.copysign(abs(error) ** p2, error) + gains[K_BETA_4] * error
+    return sign * c1, sign * c2
+
+
+@compiled
+def eso_step(state, gains, z_measured, model_rate, dt):
+    """One forward-Euler step k -> k+1 of the ESO; returns the estimate of step k+1.
+
+    ``state = [z_hat (n), d_hat (n), E (n), initialised]`` is updated in place:
+    ``E = z_hat - z``, ``z_hat += dt (model_rate + d_hat - c_1(E))``, ``d_hat -= dt c_2(E)``;
+    an observer not yet initialised first takes ``z_hat = z``.
+    """
+    n = z_measured.shape[0]
+    if state[3 * n] == 0.0:
+        state[:n] = z_measured
+        state[3 * n] = 1.0
+    estimate = np.empty(n)
+    for i in range(n):
+        z_hat, d_hat = state[i], state[n + i]
+        error = z_hat - z_measured[i]
+        c1, c2 = corrections_of(gains, error)
+        state[i] = z_hat + dt * (model_rate[i] + d_hat - c1)
+        state[n + i] = d_hat - dt * c2
+        state[2 * n + i] = error
+        estimate[i] = state[n + i]
+    return estimate
 
 
 def floats3(value, name):
     """Three finite floats from a length-3 sequence, or :class:`ObserverInputError`."""
     return _floats3(value, name, ObserverInputError)
-

@@ -9,15 +9,18 @@ All vector arguments are float64 arrays of shape (3,) in SI units and radians:
 ``attitude`` = Omega = (alpha, beta, gamma), ``euler_angles`` = (pitch phi, yaw psi,
 roll gamma), ``angular_velocity`` = omega = (wx, wy, wz) in the body frame.
 
-The adapters validate their inputs once (shape 3, finite) and compute R omega and the
-known inner-loop rate on plain floats (``rlv_common.core.com_model``), then call the
-observer's ``update`` (which takes the float path for dim 3).
+The adapters validate their inputs once (shape 3, finite) and call the compiled steps
+(:func:`outer_observer_step`, :func:`inner_observer_step`), which form ``z`` and the known
+rate with ``rlv_common.core.com_model`` and advance the observer (``eso.eso_step``); the
+reference loop's compiled flight calls the same steps.
 """
+import numpy as np
 from rlv_common.core.angles import wrap_angle, wrap_pi
 from rlv_common.core.com_model import (attitude_kinematics_matrix, inner_known_rate,
                                        kinematics_times)
+from rlv_common.core.jit import compiled
 
-from .eso import as_vector, floats3
+from .eso import as_vector, check_dt, eso_step, floats3
 
 
 def attitude_error(attitude, attitude_command):
@@ -64,15 +67,11 @@ def outer_observer_update(obs, attitude, angular_velocity, euler_angles, attitud
     numpy.ndarray, shape (3,)
         ``Delta f`` estimate for step k+1 [rad/s].
     """
-    alpha, beta, gamma = floats3(attitude, 'attitude')
-    w0, w1, w2 = floats3(angular_velocity, 'angular_velocity')
-    psi = floats3(euler_angles, 'euler_angles')[1]
-    cmd = floats3(attitude_command, 'attitude_command')
-    rate = floats3(attitude_command_rate, 'attitude_command_rate')
-    z_measured = (wrap_pi(alpha - cmd[0]), wrap_pi(beta - cmd[1]), wrap_pi(gamma - cmd[2]))
-    r0, r1, r2 = kinematics_times(alpha, beta, gamma, psi, w0, w1, w2)
-    model_rate = (r0 - rate[0], r1 - rate[1], r2 - rate[2])
-    return obs.update(z_measured, model_rate, dt)
+    vectors = [_checked(v, name) for v, name in (
+        (attitude, 'attitude'), (angular_velocity, 'angular_velocity'),
+        (euler_angles, 'euler_angles'), (attitude_command, 'attitude_command'),
+        (attitude_command_rate, 'attitude_command_rate'))]
+    return outer_observer_step(obs.state, obs.gains_vector, *vectors, check_dt(dt))
 
 
 def inner_observer_update(obs, angular_velocity, rate_command, rate_command_rate, torque,
@@ -102,14 +101,63 @@ def inner_observer_update(obs, angular_velocity, rate_command, rate_command_rate
     numpy.ndarray, shape (3,)
         ``Delta d`` estimate for step k+1 [rad/s^2].
     """
-    w0, w1, w2 = floats3(angular_velocity, 'angular_velocity')
-    c0, c1, c2 = floats3(rate_command, 'rate_command')
-    r0, r1, r2 = floats3(rate_command_rate, 'rate_command_rate')
-    m0, m1, m2 = floats3(torque, 'torque')
-    j0, j1, j2 = floats3(inertia_diag, 'inertia_diag')
-    if not (j0 > 0.0 and j1 > 0.0 and j2 > 0.0):
+    vectors = [_checked(v, name) for v, name in (
+        (angular_velocity, 'angular_velocity'), (rate_command, 'rate_command'),
+        (rate_command_rate, 'rate_command_rate'), (torque, 'torque'),
+        (inertia_diag, 'inertia_diag'))]
+    if not (vectors[4] > 0.0).all():
         raise ValueError(f'inertia_diag must be > 0, got {inertia_diag!r}')
-    # J0^-1 Phi J0 omega + J0^-1 M - d omega_c/dt.
-    k0, k1, k2 = inner_known_rate(j0, j1, j2, w0, w1, w2, m0, m1, m2)
-    model_rate = (k0 - r0, k1 - r1, k2 - r2)
-    return obs.update((w0 - c0, w1 - c1, w2 - c2), model_rate, dt)
+    return inner_observer_step(obs.state, obs.gains_vector, *vectors, check_dt(dt))
+
+
+def _checked(value, name):
+    """A float64 array (3,) of finite values (``floats3``'s checks), for the compiled steps."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,) \
+            and value.flags.c_contiguous:
+        if not np.isfinite(value).all():
+            floats3(value, name)
+        return value
+    return np.array(floats3(value, name))
+
+
+@compiled
+def outer_observer_step(state, gains, attitude, angular_velocity, euler_angles,
+                        attitude_command, attitude_command_rate, dt):
+    """Outer observer step k -> k+1: ``z = wrap(Omega - Omega_d)``, ``R omega - dOmega_d``.
+
+    R of eq. (3) from Omega and the Euler yaw psi (``com_model.kinematics_times``); the
+    observer (SESO eq. 5 or STESO eq. 42, by its gains vector) advanced by ``eso_step``.
+    Returns the Delta f estimate of step k+1.
+    """
+    alpha, beta, gamma = attitude[0], attitude[1], attitude[2]
+    z_measured = np.empty(3)
+    model_rate = np.empty(3)
+    for i in range(3):
+        z_measured[i] = wrap_pi(attitude[i] - attitude_command[i])
+    r0, r1, r2 = kinematics_times(alpha, beta, gamma, euler_angles[1], angular_velocity[0],
+                                  angular_velocity[1], angular_velocity[2])
+    model_rate[0] = r0 - attitude_command_rate[0]
+    model_rate[1] = r1 - attitude_command_rate[1]
+    model_rate[2] = r2 - attitude_command_rate[2]
+    return eso_step(state, gains, z_measured, model_rate, dt)
+
+
+@compiled
+def inner_observer_step(state, gains, angular_velocity, rate_command, rate_command_rate,
+                        torque, inertia_diag, dt):
+    """Inner observer step k -> k+1: ``z = omega - omega_c`` and the known rate of eq. (15).
+
+    ``model_rate = J0^-1 Phi J0 omega + J0^-1 M - d omega_c/dt``
+    (``com_model.inner_known_rate``); returns the Delta d estimate of step k+1.
+    """
+    w0, w1, w2 = angular_velocity[0], angular_velocity[1], angular_velocity[2]
+    k0, k1, k2 = inner_known_rate(inertia_diag[0], inertia_diag[1], inertia_diag[2],
+                                  w0, w1, w2, torque[0], torque[1], torque[2])
+    z_measured = np.empty(3)
+    model_rate = np.empty(3)
+    z_measured[0], z_measured[1], z_measured[2] = (w0 - rate_command[0], w1 - rate_command[1],
+                                                   w2 - rate_command[2])
+    model_rate[0] = k0 - rate_command_rate[0]
+    model_rate[1] = k1 - rate_command_rate[1]
+    model_rate[2] = k2 - rate_command_rate[2]
+    return eso_step(state, gains, z_measured, model_rate, dt)

@@ -28,12 +28,12 @@ Parameters (keys of the observer node block): ``seso.beta_1`` (beta_s1), ``seso.
 checked by ``rlv_controller.core.gain_check``, not enforced here.
 """
 from dataclasses import dataclass
-import math
 
+import numpy as np
 from rlv_common.core.params import require_number
 
-from .eso import ExtendedStateObserver
-from .sigmoid import sigm
+from .eso import ExtendedStateObserver, GAINS_SIZE, K_A, K_B, K_BETA_1, K_BETA_2, K_KIND, \
+    K_SIGN, KIND_SESO
 
 
 @dataclass(frozen=True)
@@ -72,20 +72,8 @@ class SESO(ExtendedStateObserver):
         if not isinstance(gains, SESOGains):
             raise TypeError(f'gains must be SESOGains, got {type(gains).__name__}')
         self.gains = gains
+        self.gains_vector = np.zeros(GAINS_SIZE)
+        self.gains_vector[[K_KIND, K_SIGN, K_BETA_1, K_BETA_2, K_A, K_B]] = (
+            KIND_SESO, 1.0, gains.beta_1, gains.beta_2, gains.a, gains.b)
         super().__init__(dim)
 
-    def corrections(self, error):
-        """``(beta_1 sigm(E), beta_2 sigm(E))`` of eq. (5)."""
-        value = sigm(error, self.gains.a, self.gains.b)
-        return self.gains.beta_1 * value, self.gains.beta_2 * value
-
-    def corrections3(self, e0, e1, e2):
-        """:meth:`corrections` on floats: ``sigm(E) = (a/2) tanh(b E / 2)`` (sigmoid.py)."""
-        g = self.gains
-        half_a, half_b = 0.5 * g.a, 0.5 * g.b
-        tanh = math.tanh
-        # math.tanh saturates at +-1 without overflow, as sigmoid.sigm's clipped tanh.
-        v0, v1, v2 = (half_a * tanh(half_b * e0), half_a * tanh(half_b * e1),
-                      half_a * tanh(half_b * e2))
-        b1, b2 = g.beta_1, g.beta_2
-        return (b1 * v0, b1 * v1, b1 * v2), (b2 * v0, b2 * v1, b2 * v2)

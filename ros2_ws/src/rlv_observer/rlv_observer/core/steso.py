@@ -20,13 +20,13 @@ Parameters (keys of the observer node block): ``steso.beta_1`` .. ``steso.beta_4
 reported by the gain checker).
 """
 from dataclasses import dataclass
-import math
 
 import numpy as np
 
 from rlv_common.core.params import require_number
 
-from .eso import ExtendedStateObserver
+from .eso import ExtendedStateObserver, GAINS_SIZE, K_A, K_BETA_1, K_BETA_2, K_BETA_3, \
+    K_BETA_4, K_KIND, K_SIGN, KIND_STESO
 
 _KEYS = ('beta_1', 'beta_2', 'beta_3', 'beta_4', 'a')
 
@@ -73,21 +73,8 @@ class STESO(ExtendedStateObserver):
         if not isinstance(gains, STESOGains):
             raise TypeError(f'gains must be STESOGains, got {type(gains).__name__}')
         self.gains = gains
+        self.gains_vector = np.zeros(GAINS_SIZE)
+        self.gains_vector[[K_KIND, K_SIGN, K_BETA_1, K_BETA_2, K_BETA_3, K_BETA_4, K_A]] = (
+            KIND_STESO, 1.0, gains.beta_1, gains.beta_2, gains.beta_3, gains.beta_4, gains.a)
         super().__init__(dim)
 
-    def corrections(self, error):
-        """Corrections of eq. (42), opposing the error ``E = z_hat - z``."""
-        g = self.gains
-        correction_1 = g.beta_1 * signed_power(error, 0.5 * (g.a + 1.0)) + g.beta_2 * error
-        correction_2 = g.beta_3 * signed_power(error, g.a) + g.beta_4 * error
-        return correction_1, correction_2
-
-    def corrections3(self, e0, e1, e2):
-        """:meth:`corrections` on floats (``sig^p(x) = copysign(|x|^p, x)``)."""
-        g = self.gains
-        p1, p2 = 0.5 * (g.a + 1.0), g.a
-        b1, b2, b3, b4 = g.beta_1, g.beta_2, g.beta_3, g.beta_4
-        copysign = math.copysign
-        c1 = tuple(b1 * copysign(abs(e) ** p1, e) + b2 * e for e in (e0, e1, e2))
-        c2 = tuple(b3 * copysign(abs(e) ** p2, e) + b4 * e for e in (e0, e1, e2))
-        return c1, c2
