@@ -13,13 +13,20 @@ saturated axis is held when its increment would drive the unsaturated torque fur
 saturation (conditional integration).
 """
 import numpy as np
-
 from rlv_common.core import param_values
 from rlv_common.core.com_model import gyroscopic_terms
+from rlv_common.core.jit import compiled
 
 from .gains import InnerControllerGains
 from .inputs import check_dt, floats3
-from .loop_base import NO_HOLD, SuperTwistingLoop, ZERO3
+from .loop_base import (commit, G_ANTI_WINDUP, G_K, G_LAW_A, G_LAW_B, G_LAW_FLAG, S_CHI,
+                        S_LAW, surface_terms, SuperTwistingLoop)
+
+# The inner law's slots of the gains vector (loop_base): J0, torque limit, feed-forward.
+G_INERTIA, G_TORQUE_LIMIT, G_FEED_FORWARD = G_LAW_A, G_LAW_B, G_LAW_FLAG
+# Its slots of the state vector: unsaturated torque (3), saturated axes (3) of the last step.
+S_UNSATURATED, S_SATURATED_AXES = S_LAW, S_LAW + 3
+INNER_STATE_SIZE = S_LAW + 6
 
 
 class InnerLoopController(SuperTwistingLoop):
@@ -47,6 +54,8 @@ class InnerLoopController(SuperTwistingLoop):
         Integrator components frozen by anti-windup at step k, rows (chi, surface integral).
     """
 
+    STATE_SIZE = INNER_STATE_SIZE
+
     def __init__(self, gains, inertia_diag=None, torque_limit=None, law=None):
         if not isinstance(gains, InnerControllerGains):
             raise TypeError(f'gains must be InnerControllerGains, got {type(gains).__name__}')
@@ -60,28 +69,25 @@ class InnerLoopController(SuperTwistingLoop):
             allow_inf=True)
         self.inertia_diag = np.array(self._inertia)
         self.torque_limit = np.array(self._torque_limit)
-        self._feed_forward = gains.use_rate_command_derivative
+        self.gains_vector[G_INERTIA:G_INERTIA + 3] = self._inertia
+        self.gains_vector[G_TORQUE_LIMIT:G_TORQUE_LIMIT + 3] = self._torque_limit
+        self.gains_vector[G_FEED_FORWARD] = float(gains.use_rate_command_derivative)
         self.reset()
 
-    def reset(self):
-        """Zero the integrators and the diagnostics."""
-        self.surface.reset()
-        self._chi = ZERO3
-        self._last_surface = self._last_chi = ZERO3
-        self.last_unsaturated_torque = ZERO3
-        self._saturated_axes = NO_HOLD
-        self.saturated = False
-        self._held = (NO_HOLD, NO_HOLD)
+    @property
+    def last_unsaturated_torque(self):
+        """M before the limit at the last step [N m], tuple of 3 floats."""
+        return tuple(self.state[S_UNSATURATED:S_UNSATURATED + 3].tolist())
 
     @property
     def saturated_axes(self):
         """Axes at the torque limit at the last step, shape (3,) bool."""
-        return np.array(self._saturated_axes, dtype=bool)
+        return self.state[S_SATURATED_AXES:S_SATURATED_AXES + 3] != 0.0
 
     @property
-    def held_axes(self):
-        """Rows (chi, surface integral) of the components held at the last step."""
-        return np.array(self._held, dtype=bool)
+    def saturated(self):
+        """Whether the limit was active on any axis at the last step."""
+        return bool(self.saturated_axes.any())
 
     def step(self, angular_velocity, rate_command, rate_command_rate, disturbance_estimate, dt):
         """Saturated torque of step k (eq. 41 corrected), then advance the integrators.
@@ -104,45 +110,50 @@ class InnerLoopController(SuperTwistingLoop):
         numpy.ndarray, shape (3,)
             Control torque M [N m], limited to ``+-torque_limit``.
         """
-        return np.array(self.step_floats(
-            floats3(angular_velocity, 'angular_velocity'), floats3(rate_command, 'rate_command'),
-            floats3(rate_command_rate, 'rate_command_rate'),
-            floats3(disturbance_estimate, 'disturbance_estimate'), check_dt(dt)))
+        return inner_law_step(
+            self.state, self.gains_vector,
+            np.array(floats3(angular_velocity, 'angular_velocity')),
+            np.array(floats3(rate_command, 'rate_command')),
+            np.array(floats3(rate_command_rate, 'rate_command_rate')),
+            np.array(floats3(disturbance_estimate, 'disturbance_estimate')), check_dt(dt))
 
-    def step_floats(self, omega, omega_c, omega_c_rate, d_hat, dt):
-        """:meth:`step` on validated floats; returns M as a tuple of 3 floats [N m]."""
-        w0, w1, w2 = omega
-        s, v, chi_next, sn = self._terms(w0 - omega_c[0], w1 - omega_c[1], w2 - omega_c[2],
-                                         dt)
-        feed_forward = omega_c_rate if self._feed_forward else ZERO3
-        j0, j1, j2 = self._inertia
-        gyro = gyroscopic_terms(j0, j1, j2, w0, w1, w2)
-        k = self._k
-        unsaturated = tuple(
-            self._inertia[i] * ((-gyro[i] + feed_forward[i]) - k * sn[i] + v[i] - d_hat[i])
-            for i in range(3))
-        limits = self._torque_limit
-        torque = []
-        saturated = []
+
+@compiled
+def inner_law_step(state, gains, omega, omega_c, omega_c_rate, d_hat, dt):
+    """Eq. (41) corrected at step k: the saturated torque M; then the integrators advance.
+
+    ``M = J0 [-J0^-1 Phi J0 omega + d omega_c/dt - k sn^gamma(e_w) + v - Dd_hat]`` with
+    ``e_w = omega - omega_c`` (the feed-forward only with ``G_FEED_FORWARD``), clipped per
+    axis to the torque limit; on a saturated axis, with anti-windup, chi_i is held when its
+    increment has the sign of the unsaturated M_i and the integral when ``-sn_i`` has it.
+    """
+    w0, w1, w2 = omega[0], omega[1], omega[2]
+    s, v, chi_next, sn = surface_terms(state, gains, w0 - omega_c[0], w1 - omega_c[1],
+                                       w2 - omega_c[2], dt)
+    if gains[G_FEED_FORWARD] != 0.0:
+        feed_forward = (omega_c_rate[0], omega_c_rate[1], omega_c_rate[2])
+    else:
+        feed_forward = (0.0, 0.0, 0.0)
+    j = (gains[G_INERTIA], gains[G_INERTIA + 1], gains[G_INERTIA + 2])
+    gyro = gyroscopic_terms(j[0], j[1], j[2], w0, w1, w2)
+    k = gains[G_K]
+    torque = np.empty(3)
+    any_saturated = False
+    for i in range(3):
+        m = j[i] * ((-gyro[i] + feed_forward[i]) - k * sn[i] + v[i] - d_hat[i])
+        limit = gains[G_TORQUE_LIMIT + i]
+        saturated = m > limit or m < -limit
+        any_saturated = any_saturated or saturated
+        state[S_UNSATURATED + i] = m
+        state[S_SATURATED_AXES + i] = 1.0 if saturated else 0.0
+        torque[i] = limit if m > limit else (-limit if m < -limit else m)
+    held = [False, False, False, False, False, False]     # chi (3), then the integral (3)
+    if gains[G_ANTI_WINDUP] != 0.0 and any_saturated:
         for i in range(3):
-            m, limit = unsaturated[i], limits[i]
-            saturated.append(m > limit or m < -limit)
-            torque.append(limit if m > limit else (-limit if m < -limit else m))
-        hold_chi = hold_integral = NO_HOLD
-        if self.gains.anti_windup and (saturated[0] or saturated[1] or saturated[2]):
-            hold_chi, hold_integral = inner_holds(saturated, unsaturated, chi_next,
-                                                   self._chi, sn)
-        self.last_unsaturated_torque = unsaturated
-        self._saturated_axes = tuple(saturated)
-        self.saturated = saturated[0] or saturated[1] or saturated[2]
-        self._held = (hold_chi, hold_integral)
-        self._advance(s, chi_next, sn, dt, hold_chi, hold_integral)
-        return tuple(torque)
-
-
-def inner_holds(saturated, unsaturated, chi_next, chi, sn):
-    """Hold chi_i when its increment has the sign of M_unsat,i, I_i when -sn_i has it."""
-    hold_chi = tuple(saturated[i] and (chi_next[i] - chi[i]) * unsaturated[i] > 0.0
-                     for i in range(3))
-    hold_integral = tuple(saturated[i] and -sn[i] * unsaturated[i] > 0.0 for i in range(3))
-    return hold_chi, hold_integral
+            if state[S_SATURATED_AXES + i] != 0.0:
+                m = state[S_UNSATURATED + i]
+                held[i] = (chi_next[i] - state[S_CHI + i]) * m > 0.0
+                held[3 + i] = -sn[i] * m > 0.0
+    commit(state, gains, s, chi_next, sn, (held[0], held[1], held[2]),
+           (held[3], held[4], held[5]), dt)
+    return torque

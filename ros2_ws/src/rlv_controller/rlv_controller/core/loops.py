@@ -6,15 +6,19 @@ All vector arguments are float64 arrays (or sequences) of shape (3,), SI units a
 roll gamma), ``angular_velocity`` = omega = (wx, wy, wz) in the body frame.
 
 Each call computes the output of step k and advances the controller's integrators to k+1.
-The adapters validate their inputs once (shape 3, finite) and run the controllers' float
-path (``step_floats``) with R of eq. (3) from ``rlv_common.core.com_model.kinematics_rows``.
+The adapters validate their inputs once (shape 3, finite) and run the compiled laws
+(:func:`outer_control`, ``inner_law.inner_law_step``; the reference loop's compiled flight
+calls the same) with R of eq. (3) from ``rlv_common.core.com_model.kinematics_rows``.
 """
 import numpy as np
-
 from rlv_common.core.angles import wrap_angle, wrap_pi
 from rlv_common.core.com_model import kinematics_rows
+from rlv_common.core.jit import compiled
 
+from .inner_law import inner_law_step
 from .inputs import check_dt, ControllerInputError, floats3
+from .linear3 import SINGULAR_DET, singular_error
+from .outer_law import outer_law_step
 
 
 def outer_control_step(ctrl, attitude, euler_angles, attitude_command, attitude_command_rate,
@@ -41,15 +45,14 @@ def outer_control_step(ctrl, attitude, euler_angles, attitude_command, attitude_
         ``(rate_command, rate_command_rate)``: omega_c [rad/s] and its backward difference
         [rad/s^2] (0 at the first step after reset).
     """
-    alpha, beta, gamma = floats3(attitude, 'attitude')
-    psi = floats3(euler_angles, 'euler_angles')[1]
-    cmd = floats3(attitude_command, 'attitude_command')
-    command_rate = floats3(attitude_command_rate, 'attitude_command_rate')
-    d_hat = floats3(disturbance_estimate, 'disturbance_estimate')
-    error = (wrap_pi(alpha - cmd[0]), wrap_pi(beta - cmd[1]), wrap_pi(gamma - cmd[2]))
-    r_rows = kinematics_rows(alpha, beta, gamma, psi)
-    omega_c, rate = ctrl.step_floats(error, command_rate, r_rows, d_hat, check_dt(dt))
-    return np.array(omega_c), np.array(rate)
+    omega_c, rate, det = outer_control(
+        ctrl.state, ctrl.gains_vector, checked3(attitude, 'attitude'),
+        checked3(euler_angles, 'euler_angles'), checked3(attitude_command, 'attitude_command'),
+        checked3(attitude_command_rate, 'attitude_command_rate'),
+        checked3(disturbance_estimate, 'disturbance_estimate'), check_dt(dt))
+    if not abs(det) >= SINGULAR_DET:
+        raise singular_error(det)
+    return omega_c, rate
 
 
 def inner_control_step(ctrl, angular_velocity, rate_command, rate_command_rate,
@@ -73,10 +76,38 @@ def inner_control_step(ctrl, angular_velocity, rate_command, rate_command_rate,
     numpy.ndarray, shape (3,)
         Torque M [N m], limited per axis to the controller's torque_limit.
     """
-    return np.array(ctrl.step_floats(
-        floats3(angular_velocity, 'angular_velocity'), floats3(rate_command, 'rate_command'),
-        floats3(rate_command_rate, 'rate_command_rate'),
-        floats3(disturbance_estimate, 'disturbance_estimate'), check_dt(dt)))
+    return inner_law_step(
+        ctrl.state, ctrl.gains_vector, checked3(angular_velocity, 'angular_velocity'),
+        checked3(rate_command, 'rate_command'), checked3(rate_command_rate, 'rate_command_rate'),
+        checked3(disturbance_estimate, 'disturbance_estimate'), check_dt(dt))
+
+
+def checked3(value, name):
+    """A float64 array (3,) of finite values (``floats3``'s checks), for the compiled steps."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,) \
+            and value.flags.c_contiguous:
+        if not np.isfinite(value).all():
+            floats3(value, name)
+        return value
+    return np.array(floats3(value, name))
+
+
+@compiled
+def outer_control(state, gains, attitude, euler_angles, attitude_command,
+                  attitude_command_rate, disturbance_estimate, dt):
+    """Outer law at step k from the vehicle signals: ``(omega_c, d omega_c/dt, det R)``.
+
+    ``e = wrap(Omega - Omega_d)`` (each component to [-pi, pi)) and R of eq. (3) from Omega
+    and the Euler yaw (``com_model.kinematics_rows``), then ``outer_law.outer_law_step``.
+    """
+    alpha, beta, gamma = attitude[0], attitude[1], attitude[2]
+    error = (wrap_pi(alpha - attitude_command[0]), wrap_pi(beta - attitude_command[1]),
+             wrap_pi(gamma - attitude_command[2]))
+    r_rows = kinematics_rows(alpha, beta, gamma, euler_angles[1])
+    command_rate = (attitude_command_rate[0], attitude_command_rate[1],
+                    attitude_command_rate[2])
+    d_hat = (disturbance_estimate[0], disturbance_estimate[1], disturbance_estimate[2])
+    return outer_law_step(state, gains, error, command_rate, r_rows, d_hat, dt)
 
 
 __all__ = ['outer_control_step', 'inner_control_step', 'wrap_angle', 'ControllerInputError']

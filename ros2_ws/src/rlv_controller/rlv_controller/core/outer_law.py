@@ -13,12 +13,23 @@ step after ``reset()``. omega_c may be limited (:mod:`.rate_limiter`), with cond
 integration of chi and the surface integral while limited.
 """
 import numpy as np
+from rlv_common.core.jit import compiled
 
 from .gains import NO_LIMIT, OuterControllerGains
 from .inputs import check_dt, ControllerInputError, floats3
-from .linear3 import solve3
-from .loop_base import NO_HOLD, SuperTwistingLoop, ZERO3
+from .linear3 import cramer_solve3, SINGULAR_DET, singular_error
+from .loop_base import (commit, G_ANTI_WINDUP, G_K, G_LAW_A, G_LAW_B, G_LAW_FLAG, NO_HOLD,
+                        S_CHI, S_LAW, surface_terms, SuperTwistingLoop)
 from .rate_limiter import limit_rate_command, outer_holds
+
+# The outer law's slots of the gains vector (loop_base): rate limit, acceleration limit,
+# limits active.
+G_RATE_LIMIT, G_ACCELERATION_LIMIT, G_LIMITS_ACTIVE = G_LAW_A, G_LAW_B, G_LAW_FLAG
+# Its slots of the state vector: previous rate command (3) and whether there is one, the
+# rate command and its rate of the last step, the unlimited rate command, limited (1/0).
+S_PREVIOUS, S_HAS_PREVIOUS, S_RATE_COMMAND, S_RATE_COMMAND_RATE, S_UNLIMITED, S_LIMITED = (
+    S_LAW, S_LAW + 3, S_LAW + 4, S_LAW + 7, S_LAW + 10, S_LAW + 13)
+OUTER_STATE_SIZE = S_LAW + 14
 
 
 class OuterLoopController(SuperTwistingLoop):
@@ -43,45 +54,38 @@ class OuterLoopController(SuperTwistingLoop):
         Integrator components frozen by anti-windup at the last step, rows (chi, integral).
     """
 
+    STATE_SIZE = OUTER_STATE_SIZE
+
     def __init__(self, gains, law=None):
         if not isinstance(gains, OuterControllerGains):
             raise TypeError(f'gains must be OuterControllerGains, got {type(gains).__name__}')
         super().__init__(gains, law)
-        self._rate_limit = gains.rate_limit
-        self._acceleration_limit = gains.acceleration_limit
-        self._limits_active = (gains.rate_limit != NO_LIMIT or gains.acceleration_limit != NO_LIMIT)
+        limits_active = (gains.rate_limit != NO_LIMIT or gains.acceleration_limit != NO_LIMIT)
+        self.gains_vector[G_RATE_LIMIT:G_RATE_LIMIT + 3] = gains.rate_limit
+        self.gains_vector[G_ACCELERATION_LIMIT:G_ACCELERATION_LIMIT + 3] = \
+            gains.acceleration_limit
+        self.gains_vector[G_LIMITS_ACTIVE] = float(limits_active)
         self.reset()
 
-    def reset(self):
-        """Zero the integrators and forget the previous rate command."""
-        self.surface.reset()
-        self._chi = ZERO3
-        self._previous_rate_command = None
-        self._last_surface = self._last_chi = ZERO3
-        self._last_rate_command = self._last_rate_command_rate = ZERO3
-        self._last_unlimited = ZERO3
-        self.limited = False
-        self._held = (NO_HOLD, NO_HOLD)
+    @property
+    def limited(self):
+        """Whether a limit changed omega_c at the last step."""
+        return bool(self.state[S_LIMITED])
 
     @property
     def last_rate_command(self):
         """omega_c of the last step [rad/s], shape (3,)."""
-        return np.array(self._last_rate_command)
+        return self.state[S_RATE_COMMAND:S_RATE_COMMAND + 3].copy()
 
     @property
     def last_rate_command_rate(self):
         """d omega_c/dt of the last step [rad/s^2], shape (3,)."""
-        return np.array(self._last_rate_command_rate)
+        return self.state[S_RATE_COMMAND_RATE:S_RATE_COMMAND_RATE + 3].copy()
 
     @property
     def last_unlimited_rate_command(self):
         """omega_c of the last step before the limits [rad/s], shape (3,)."""
-        return np.array(self._last_unlimited)
-
-    @property
-    def held_axes(self):
-        """Rows (chi, surface integral) of the components held at the last step."""
-        return np.array(self._held, dtype=bool)
+        return self.state[S_UNLIMITED:S_UNLIMITED + 3].copy()
 
     def step(self, attitude_error, attitude_command_rate, kinematics_matrix,
              disturbance_estimate, dt):
@@ -113,43 +117,55 @@ class OuterLoopController(SuperTwistingLoop):
         if r_matrix.shape != (3, 3) or not np.all(np.isfinite(r_matrix)):
             raise ControllerInputError(
                 f'kinematics_matrix must be a finite (3, 3) array, got {r_matrix!r}')
-        omega_c, rate = self.step_floats(e, command_rate, tuple(r_matrix.ravel().tolist()),
-                                         d_hat, check_dt(dt))
-        return np.array(omega_c), np.array(rate)
+        omega_c, rate, det = outer_law_step(self.state, self.gains_vector, e, command_rate,
+                                            tuple(r_matrix.ravel().tolist()), d_hat,
+                                            check_dt(dt))
+        if not abs(det) >= SINGULAR_DET:
+            raise singular_error(det)
+        return omega_c, rate
 
-    def step_floats(self, e, command_rate, r, d_hat, dt):
-        """:meth:`step` on validated floats; ``r`` is R row by row (9 floats).
 
-        Returns
-        -------
-        tuple
-            ``(omega_c, domega_c_dt)`` as tuples of 3 floats.
-        """
-        e0, e1, e2 = e
-        s, v, chi_next, sn = self._terms(e0, e1, e2, dt)
-        k = self._k
-        # Eq. (24) corrected: R omega_c = nu = dOmega_d - k sn(e) + v - Df_hat.
-        nu = (command_rate[0] - k * sn[0] + v[0] - d_hat[0],
-              command_rate[1] - k * sn[1] + v[1] - d_hat[1],
-              command_rate[2] - k * sn[2] + v[2] - d_hat[2])
-        omega = solve3(r, nu)
-        previous = self._previous_rate_command
-        self._last_unlimited = omega
-        hold_chi = hold_integral = NO_HOLD
-        limited = False
-        if self._limits_active:
-            omega, limited = limit_rate_command(omega, previous, self._rate_limit,
-                                                 self._acceleration_limit, dt)
-            if limited and self.gains.anti_windup:
-                hold_chi, hold_integral = outer_holds(r, nu, omega, chi_next, self._chi, sn)
-        self.limited = limited
-        if previous is None:
-            rate = ZERO3
-        else:
-            rate = ((omega[0] - previous[0]) / dt, (omega[1] - previous[1]) / dt,
-                    (omega[2] - previous[2]) / dt)
-        self._last_rate_command, self._last_rate_command_rate = omega, rate
-        self._previous_rate_command = omega
-        self._held = (hold_chi, hold_integral)
-        self._advance(s, chi_next, sn, dt, hold_chi, hold_integral)
-        return omega, rate
+@compiled
+def outer_law_step(state, gains, e, command_rate, r, d_hat, dt):
+    """Eq. (24) at step k: ``(omega_c, d omega_c/dt, det R)``; then the integrators advance.
+
+    ``R omega_c = nu = dOmega_d - k sn^gamma(e) + v - Df_hat`` (errata of eq. 24), solved
+    with Cramer's rule (R row by row, 9 floats); then the rate and acceleration limits and,
+    while limited, conditional integration. For ``|det R| < SINGULAR_DET`` nothing is
+    committed (the caller raises).
+    """
+    s, v, chi_next, sn = surface_terms(state, gains, e[0], e[1], e[2], dt)
+    k = gains[G_K]
+    nu = (command_rate[0] - k * sn[0] + v[0] - d_hat[0],
+          command_rate[1] - k * sn[1] + v[1] - d_hat[1],
+          command_rate[2] - k * sn[2] + v[2] - d_hat[2])
+    omega, det = cramer_solve3(r, nu)
+    omega_c = np.empty(3)
+    rate = np.zeros(3)
+    if not abs(det) >= SINGULAR_DET:
+        return omega_c, rate, det
+    has_previous = state[S_HAS_PREVIOUS] != 0.0
+    previous = (state[S_PREVIOUS], state[S_PREVIOUS + 1], state[S_PREVIOUS + 2])
+    state[S_UNLIMITED:S_UNLIMITED + 3] = omega
+    hold_chi = hold_integral = NO_HOLD
+    limited = False
+    if gains[G_LIMITS_ACTIVE] != 0.0:
+        rate_limit = (gains[G_RATE_LIMIT], gains[G_RATE_LIMIT + 1], gains[G_RATE_LIMIT + 2])
+        acceleration_limit = (gains[G_ACCELERATION_LIMIT], gains[G_ACCELERATION_LIMIT + 1],
+                              gains[G_ACCELERATION_LIMIT + 2])
+        omega, limited = limit_rate_command(omega, previous, rate_limit, acceleration_limit,
+                                            dt)
+        if limited and gains[G_ANTI_WINDUP] != 0.0:
+            chi = (state[S_CHI], state[S_CHI + 1], state[S_CHI + 2])
+            hold_chi, hold_integral = outer_holds(r, nu, omega, chi_next, chi, sn)
+    state[S_LIMITED] = 1.0 if limited else 0.0
+    for i in range(3):
+        omega_c[i] = omega[i]
+        if has_previous:
+            rate[i] = (omega[i] - previous[i]) / dt
+    state[S_RATE_COMMAND:S_RATE_COMMAND + 3] = omega_c
+    state[S_RATE_COMMAND_RATE:S_RATE_COMMAND_RATE + 3] = rate
+    state[S_PREVIOUS:S_PREVIOUS + 3] = omega_c
+    state[S_HAS_PREVIOUS] = 1.0
+    commit(state, gains, s, chi_next, sn, hold_chi, hold_integral, dt)
+    return omega_c, rate, det

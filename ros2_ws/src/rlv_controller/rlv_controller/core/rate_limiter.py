@@ -1,9 +1,11 @@
 """Rate and acceleration limits of the outer law's rate command, and its anti-windup rule."""
+from rlv_common.core.jit import compiled
+
 from .linear3 import matvec3
 
-_ZERO3 = (0.0, 0.0, 0.0)
 
 
+@compiled
 def limit_rate_command(omega, previous, rate_limit, acceleration_limit, dt):
     """Apply the rate limit, then the acceleration limit; both keep the direction.
 
@@ -11,8 +13,8 @@ def limit_rate_command(omega, previous, rate_limit, acceleration_limit, dt):
     ----------
     omega : tuple of 3 floats
         Unlimited rate command of step k [rad/s].
-    previous : tuple of 3 floats or None
-        Rate command of step k-1; None at the first step, where the change is measured
+    previous : tuple of 3 floats
+        Rate command of step k-1; zeros at the first step, where the change is measured
         from 0 (the vehicle starts at rest in rate, Sec. V).
     rate_limit, acceleration_limit : tuple of 3 floats
         Per-axis bounds [rad/s], [rad/s^2] (``inf`` for none).
@@ -30,7 +32,7 @@ def limit_rate_command(omega, previous, rate_limit, acceleration_limit, dt):
             scale = rate_limit[i] / abs(omega[i])
     if scale < 1.0:
         omega = (scale * omega[0], scale * omega[1], scale * omega[2])
-    base = _ZERO3 if previous is None else previous
+    base = previous
     change = (omega[0] - base[0], omega[1] - base[1], omega[2] - base[2])
     change_scale = 1.0
     for i in range(3):
@@ -42,6 +44,7 @@ def limit_rate_command(omega, previous, rate_limit, acceleration_limit, dt):
     return omega, scale < 1.0 or change_scale < 1.0
 
 
+@compiled
 def outer_holds(r, nu, omega, chi_next, chi, sn):
     """Conditional integration of the outer law while omega_c is limited.
 
@@ -56,10 +59,9 @@ def outer_holds(r, nu, omega, chi_next, chi, sn):
         ``(hold_chi, hold_integral)``, 3 bools each.
     """
     applied = matvec3(r, omega)
-    hold_chi = []
-    hold_integral = []
-    for j in range(3):
-        excess = nu[j] - applied[j]
-        hold_chi.append((chi_next[j] - chi[j]) * excess > 0.0)
-        hold_integral.append(-sn[j] * excess > 0.0)
-    return tuple(hold_chi), tuple(hold_integral)
+    excess = (nu[0] - applied[0], nu[1] - applied[1], nu[2] - applied[2])
+    hold_chi = ((chi_next[0] - chi[0]) * excess[0] > 0.0, (chi_next[1] - chi[1]) * excess[1] > 0.0,
+                (chi_next[2] - chi[2]) * excess[2] > 0.0)
+    hold_integral = (-sn[0] * excess[0] > 0.0, -sn[1] * excess[1] > 0.0,
+                     -sn[2] * excess[2] > 0.0)
+    return hold_chi, hold_integral

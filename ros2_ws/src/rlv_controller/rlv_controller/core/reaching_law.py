@@ -9,11 +9,14 @@ their surface (docs/controllers.md, "discretisation"):
   the paper); its period-2 orbit of ``|s| = (k1 dt / (2 - k2 dt))^2`` chatters.
 
 ``s/||s||^p`` is 0 at ``s = 0`` (its limit for p = 1/2; sign(0) = 0 for p = 1). Pure
-functions of floats returning tuples.
+functions of floats returning tuples, compiled (:mod:`rlv_common.core.jit`).
 """
 import math
 
+from rlv_common.core.jit import compiled
 
+
+@compiled
 def explicit_reaching_step(s, chi, k1, k2, k3, k4, dt):
     """Forward-Euler step of the reaching law (23) on floats.
 
@@ -43,6 +46,7 @@ def explicit_reaching_step(s, chi, k1, k2, k3, k4, dt):
     return v, chi_next
 
 
+@compiled
 def implicit_reaching_step(s, chi, k1, k2, k3, k4, dt):
     """Backward-Euler (implicit) step of the reaching law (23), in closed form.
 

@@ -30,6 +30,7 @@ controllers' hot path uses the scalar :func:`sn_scalar` on plain floats (identic
 import math
 
 import numpy as np
+from rlv_common.core.jit import compiled
 
 # Newton iterations of implicit_sn stop when the step is below this relative size.
 _NEWTON_RTOL = 1e-15
@@ -82,6 +83,7 @@ def sn_gamma(e, gamma, eps):
     return np.abs(e) ** gamma * sat(e, eps)
 
 
+@compiled
 def sn_scalar(e, gamma, eps):
     """:func:`sn_gamma` of one float (no validation; the hot path of the controllers)."""
     ratio = e / eps
@@ -92,6 +94,7 @@ def sn_scalar(e, gamma, eps):
     return abs(e) ** gamma * ratio
 
 
+@compiled
 def implicit_sn(b, c, gamma, eps):
     """Solve ``y + c sn^gamma(y) = b`` for y (the backward-Euler step of ``e' = -k sn(e)``).
 
@@ -133,6 +136,7 @@ def implicit_sn(b, c, gamma, eps):
     return math.copysign(x, b)
 
 
+@compiled
 def _newton(target, coefficient, power, x):
     """Root of ``x + coefficient x^power = target`` on x > 0 from the start ``x``."""
     for _ in range(_NEWTON_MAX_ITER):
@@ -160,11 +164,12 @@ class FastTerminalSurface:
 
     Notes
     -----
-    The integral is kept as a list of floats (``_values``) that the controllers update in
-    place; :attr:`integral` returns it as an array.
+    The integral is a float64 array (``_values``; ``values`` given: that array, e.g. a view
+    of a controller's state vector, which the compiled law updates in place);
+    :attr:`integral` returns a copy.
     """
 
-    def __init__(self, k, gamma, epsilon, dim=3):
+    def __init__(self, k, gamma, epsilon, dim=3, values=None):
         k = float(k)
         if not np.isfinite(k) or k < 0.0:
             raise SlidingInputError(f'k must be finite and >= 0, got {k!r}')
@@ -172,20 +177,21 @@ class FastTerminalSurface:
         self.gamma = _positive(gamma, 'gamma')
         self.epsilon = _positive(epsilon, 'epsilon')
         self.dim = int(dim)
+        self._values = np.zeros(self.dim) if values is None else values
         self.reset()
 
     def reset(self):
         """Zero the integral (s = e at the first step)."""
-        self._values = [0.0] * self.dim
+        self._values[:] = 0.0
 
     @property
     def integral(self):
         """The integral of sn^gamma(e), shape (dim,)."""
-        return np.array(self._values)
+        return self._values.copy()
 
     @integral.setter
     def integral(self, value):
-        self._values = [float(v) for v in np.asarray(value, dtype=float).reshape(self.dim)]
+        self._values[:] = np.asarray(value, dtype=float).reshape(self.dim)
 
     def sn(self, e):
         """``sn^gamma(e)`` with this surface's gamma and epsilon."""
@@ -212,13 +218,14 @@ class PlainSurface:
 
     k = 0.0
 
-    def __init__(self, dim=3):
+    def __init__(self, dim=3, values=None):
         self.dim = int(dim)
+        self._values = np.zeros(self.dim) if values is None else values
         self.reset()
 
     def reset(self):
         """Nothing to integrate; ``integral`` stays zero (kept for diagnostics symmetry)."""
-        self._values = [0.0] * self.dim
+        self._values[:] = 0.0
 
     @property
     def integral(self):
