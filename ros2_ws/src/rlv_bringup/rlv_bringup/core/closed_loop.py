@@ -24,6 +24,12 @@ carry, and nothing else influences the flight software:
 The flight software is discrete-time at 1/dt = 100 Hz (forward Euler); the plant integrates
 the continuous truth model with RK4 over each step with the torque held (zero-order hold).
 
+Two drivers run this step. `ClosedLoop.step` calls the adapters from Python, one call per
+part, exactly as the nodes do. `ClosedLoop.run` flies the steps in the compiled
+:func:`fly` (:mod:`rlv_common.core.jit`), which calls the same compiled functions the
+adapters call, in the same order, on the same state vectors: both drivers give the same
+rows bit for bit (tested), and a 500 s flight takes a fraction of a second.
+
 A run stops early, with status ``diverged``, when a state or the torque is not finite or
 when an attitude tracking error exceeds `DIVERGENCE_BOUND_DEG` (30 deg); everything
 computed up to that step stays in the `TimeSeries`.
@@ -33,6 +39,16 @@ import math
 import time
 
 import numpy as np
+from rlv_common.core.angles import wrap_pi
+from rlv_common.core.jit import compiled
+from rlv_controller.core.inner_law import inner_law_step, S_UNSATURATED
+from rlv_controller.core.linear3 import SINGULAR_DET, singular_error
+from rlv_controller.core.loops import outer_control
+from rlv_dynamics.core import fast_dynamics as fd
+from rlv_dynamics.core import plant_outputs as po
+from rlv_dynamics.core.plant import PlantError, truth_at, unwrap_euler
+from rlv_guidance.core.guidance import guidance_step
+from rlv_observer.core.loops import inner_observer_step, outer_observer_step
 
 from rlv_bringup.core import timeseries as tsc
 
@@ -74,21 +90,31 @@ def check_row(row, bound=None):
     ``bound`` [rad] (default `DIVERGENCE_BOUND_DEG`).
     """
     bound = math.radians(DIVERGENCE_BOUND_DEG) if bound is None else bound
-    # Per step: one ufunc on the slice, no np.all dispatch (the reference loop's hot path).
+    row = np.asarray(row, dtype=float)
+    if row_within_bounds(row, bound):
+        return
     if not np.isfinite(row[:_FINITE_CHECK_END]).all():
         bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:_FINITE_CHECK_END])
                if not math.isfinite(value)]
         raise DivergenceError(f'non-finite {", ".join(bad)} at t = {row[0]:.2f} s')
     for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
-        error = _wrap(row[1 + j] - row[7 + j])
+        error = wrap_pi(row[1 + j] - row[7 + j])
         if abs(error) > bound:
             raise DivergenceError(
                 f'{name} tracking error {math.degrees(error):.2f} deg exceeds '
                 f'{math.degrees(bound):g} deg at t = {row[0]:.2f} s')
 
 
-def _wrap(angle):
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+@compiled
+def row_within_bounds(row, bound):
+    """The test of `check_row`: columns t .. torque finite, attitude errors within bound."""
+    for j in range(_FINITE_CHECK_END):
+        if not math.isfinite(row[j]):
+            return False
+    for j in range(3):
+        if abs(wrap_pi(row[1 + j] - row[7 + j])) > bound:
+            return False
+    return True
 
 
 def make_observer(kind, params):
@@ -287,7 +313,8 @@ class ClosedLoop:
         steps : int, optional
             Number of steps; default ``spec.steps``.
         profile : bool
-            Time each part (`part_times_s` of the result).
+            Step from Python with each part timed (`part_times_s` of the result); else the
+            compiled flight (:func:`fly`).
         progress : callable, optional
             ``progress(fraction, t_sim, wall_s)`` called at every 10 % of the steps.
         record : bool
@@ -295,27 +322,82 @@ class ClosedLoop:
         """
         steps = self.spec.steps if steps is None else int(steps)
         series = tsc.TimeSeries(capacity=steps if record else 1)
-        stepper = self.step_profiled if profile else self.step
-        marks = {int(round(steps * i / 10)) for i in range(1, 11)}
-        status, message = 'ok', ''
+        marks = sorted({int(round(steps * i / 10)) for i in range(1, 11)} - {0})
         start = time.perf_counter()
+        if profile:
+            status, message = self._run_stepped(steps, series, record, marks, progress, start)
+        else:
+            status, message = self._run_compiled(steps, series, record, marks, progress,
+                                                 start)
+        wall = time.perf_counter() - start
+        return RunResult(series, status, message, wall, self.k, dict(self.part_times))
+
+    def _run_stepped(self, steps, series, record, marks, progress, start):
+        status, message = 'ok', ''
         for count in range(1, steps + 1):
             try:
-                row = stepper()
+                row = self.step_profiled()
             except Exception as err:  # noqa: BLE001 - reported with its cause, run stops
-                status, message = self._classify_failure(err)
-                break
+                return self._classify_failure(err)
             if record:
                 series.append_array(row)
             try:
                 self.check(row)
             except DivergenceError as err:
-                status, message = 'diverged', str(err)
-                break
+                return 'diverged', str(err)
             if progress is not None and count in marks:
                 progress(count / steps, count * self.dt, time.perf_counter() - start)
-        wall = time.perf_counter() - start
-        return RunResult(series, status, message, wall, self.k, dict(self.part_times))
+        return status, message
+
+    def _run_compiled(self, steps, series, record, marks, progress, start):
+        rows = series.reserve(steps) if record else np.empty((1, len(tsc.STANDARD_COLUMNS)))
+        done = 0
+        for mark in marks:
+            count, outcome, value = self._fly(mark - done, rows[done:] if record else rows,
+                                              record)
+            done += count
+            if record:
+                series.commit(count)
+            if outcome != FLIGHT_OK:
+                last_row = rows[done - 1] if record and done else rows[0]
+                return self._flight_failure(outcome, value, last_row)
+            if progress is not None:
+                progress(done / steps, done * self.dt, time.perf_counter() - start)
+        return 'ok', ''
+
+    def _fly(self, steps, rows, record):
+        """`fly` on the parts' state vectors; the plant's and the loop's step counters follow."""
+        p = self.parts
+        plant, guidance = p.plant, p.guidance
+        first = plant.step_index
+        count, outcome, value = fly(
+            steps, first, self.dt, self._bound, rows, record, plant.x, plant.euler,
+            plant.model, plant.tables, plant.applied, guidance.state, guidance.filter.state,
+            guidance.filter.natural_frequency, guidance.config_vector, guidance.schedules,
+            p.outer_obs.state, p.outer_obs.gains_vector, p.inner_obs.state,
+            p.inner_obs.gains_vector, p.outer_ctrl.state, p.outer_ctrl.gains_vector,
+            p.inner_ctrl.state, p.inner_ctrl.gains_vector, p.inertia)
+        plant.set_clock(first + count, self.dt)
+        self.k += count
+        return count, outcome, value
+
+    def _flight_failure(self, outcome, value, last_row):
+        """Status and message of a compiled flight that stopped (as `step` would raise)."""
+        plant = self.parts.plant
+        if outcome == FLIGHT_DIVERGED:
+            try:
+                self.check(last_row)
+            except DivergenceError as err:
+                return 'diverged', str(err)
+        if outcome == FLIGHT_OUTPUTS_OUTSIDE:
+            err = PlantError(f'step {plant.step_index}: {plant.atmosphere.range_error(value)}')
+        elif outcome == FLIGHT_SINGULAR:
+            err = singular_error(value)
+        elif outcome == FLIGHT_PLANT_OUTSIDE:
+            err = plant.atmosphere_error(value)
+        else:
+            err = plant.non_finite_error()
+        return self._classify_failure(err)
 
     def _classify_failure(self, err):
         """A component raised: 'diverged' if the plant state is no longer finite, else 'error'."""
@@ -335,3 +417,70 @@ class ClosedLoop:
 _NAN3 = np.full(3, np.nan)
 # Columns that must stay finite (time .. torque); the demand and the rest may be NaN.
 _FINITE_CHECK_END = 1 + 3 * 7
+
+# Outcome of the compiled flight: ok, diverged (the last row is out of bounds), or the
+# failure a component of `step` would raise (value: altitude or det R).
+(FLIGHT_OK, FLIGHT_DIVERGED, FLIGHT_OUTPUTS_OUTSIDE, FLIGHT_SINGULAR, FLIGHT_PLANT_OUTSIDE,
+ FLIGHT_PLANT_NON_FINITE) = range(6)
+
+
+@compiled
+def fly(steps, first_step, dt, bound, rows, record, x, euler, model, tables, applied,
+        guidance_state, filter_state, natural_frequency, guidance_config, schedules,
+        outer_obs_state, outer_obs_gains, inner_obs_state, inner_obs_gains, outer_ctrl_state,
+        outer_ctrl_gains, inner_ctrl_state, inner_ctrl_gains, inertia):
+    """Up to ``steps`` steps of `ClosedLoop.step`, compiled: ``(count, outcome, value)``.
+
+    The order of docs/architecture.md on the parts' state vectors (updated in place), the
+    row of each step written to ``rows[i]`` (``rows[0]`` when not ``record``). It stops
+    after a row out of bounds (``FLIGHT_DIVERGED``, the row counted) or before the row of
+    a step whose part fails (the outcome names the failure, ``value`` its altitude or
+    det R; the step not counted).
+    """
+    for i in range(steps):
+        t = (first_step + i) * dt
+        out, inside = po.output_vector(x, euler, model, tables)
+        if not inside:
+            return i, FLIGHT_OUTPUTS_OUTSIDE, out[po.O_ALTITUDE]
+        attitude, omega, euler_angles = out[0:3], out[3:6], out[6:9]
+        command, command_rate = filter_state[0:3].copy(), filter_state[3:6].copy()
+        df_hat, dd_hat = outer_obs_state[3:6].copy(), inner_obs_state[3:6].copy()
+        omega_c, omega_c_rate, det = outer_control(outer_ctrl_state, outer_ctrl_gains,
+                                                    attitude, euler_angles, command,
+                                                    command_rate, df_hat, dt)
+        if not abs(det) >= SINGULAR_DET:
+            return i, FLIGHT_SINGULAR, det
+        torque = inner_law_step(inner_ctrl_state, inner_ctrl_gains, omega, omega_c,
+                                 omega_c_rate, dd_hat, dt)
+        applied_torque = fd.clamp_torque(torque, model)
+        df_true, dd_true = truth_at(x, euler, applied_torque, t, model, tables)
+        outer_observer_step(outer_obs_state, outer_obs_gains, attitude, omega, euler_angles,
+                             command, command_rate, dt)
+        inner_observer_step(inner_obs_state, inner_obs_gains, omega, omega_c, omega_c_rate,
+                             torque, inertia, dt)
+        guidance_step(guidance_state, filter_state, natural_frequency, out[po.O_MACH],
+                       out[po.O_POSITION:po.O_POSITION + 3], out[po.O_Q:po.O_Q + 4],
+                       out[po.O_VELOCITY_B:po.O_VELOCITY_B + 3], dt, guidance_config, schedules)
+        row = rows[i] if record else rows[0]
+        row[0] = t
+        for j in range(3):
+            row[1 + j], row[4 + j] = attitude[j], omega[j]
+            row[7 + j], row[10 + j] = command[j], command_rate[j]
+            row[13 + j], row[16 + j] = omega_c[j], omega_c_rate[j]
+            row[19 + j], row[22 + j] = torque[j], inner_ctrl_state[S_UNSATURATED + j]
+            row[25 + j], row[28 + j] = df_hat[j], df_true[j]
+            row[31 + j], row[34 + j] = dd_hat[j], dd_true[j]
+            row[37 + j] = euler_angles[j]
+            row[46 + j] = out[po.O_POSITION + j]
+            row[49 + j] = out[po.O_VELOCITY_B + j]
+        row[40], row[41], row[42] = out[po.O_MACH], out[po.O_QBAR], out[po.O_ALTITUDE]
+        row[43], row[44], row[45] = out[po.O_SPEED], out[po.O_THETA], out[po.O_BANK]
+        status, altitude = fd.rk4_step(x, applied_torque, t, dt, model, tables)
+        if status != fd.STEP_OK:
+            return i, (FLIGHT_PLANT_OUTSIDE if status == fd.STEP_OUT_OF_ATMOSPHERE
+                       else FLIGHT_PLANT_NON_FINITE), altitude
+        applied[:] = applied_torque
+        unwrap_euler(x, euler)
+        if not row_within_bounds(row, bound):
+            return i + 1, FLIGHT_DIVERGED, 0.0
+    return steps, FLIGHT_OK, 0.0

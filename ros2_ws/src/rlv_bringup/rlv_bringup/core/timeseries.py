@@ -142,6 +142,19 @@ class TimeSeries:
         self._data[self._rows] = row
         self._rows += 1
 
+    def reserve(self, rows):
+        """A writable view of the next ``rows`` rows (NaN), for a writer that fills rows in
+        place; `commit` then appends the first ones it filled."""
+        while self._rows + rows > self._data.shape[0]:
+            self._grow()
+        return self._data[self._rows:self._rows + rows]
+
+    def commit(self, rows):
+        """Append the next ``rows`` rows of the `reserve` view as they were filled."""
+        if self._rows + rows > self._data.shape[0]:
+            raise TimeSeriesError(f'commit of {rows} rows beyond the reserved capacity')
+        self._rows += rows
+
     def column(self, name):
         """The column as a float64 array (a copy), shape (len(self),)."""
         if name not in self._index:

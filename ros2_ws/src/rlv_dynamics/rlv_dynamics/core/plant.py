@@ -95,7 +95,7 @@ class RLVPlant:
         self.step_index = 0
         self._time = 0.0
         self._dt_uniform = None
-        self._applied = np.zeros(3)
+        self.applied = np.zeros(3)
         self._outputs = None
         unwrap_euler(self.x, self.euler)
         return self.outputs()
@@ -199,7 +199,7 @@ class RLVPlant:
             raise self.atmosphere_error(altitude)
         if status == fd.STEP_NON_FINITE:
             raise self.non_finite_error()
-        self._applied = mc
+        self.applied[:] = mc
         self.advance_clock(dt)
 
     def advance_clock(self, dt):
@@ -216,10 +216,20 @@ class RLVPlant:
         self._outputs = None
         unwrap_euler(self.x, self.euler)
 
+    def set_clock(self, step_index, dt):
+        """After steps of ``dt`` advanced by a compiled flight: step index and time k * dt.
+
+        The state and the Euler angles are the flight's; the outputs are recomputed.
+        """
+        self.step_index = int(step_index)
+        self._dt_uniform = dt
+        self._time = self.step_index * dt
+        self._outputs = None
+
     @property
     def applied_torque(self):
         """Control torque applied over the last step (clamped) [N m], ndarray (3,)."""
-        return np.array(self._applied)
+        return self.applied.copy()
 
     # ------------------------------------------------------------------ outputs
     def outputs(self):
