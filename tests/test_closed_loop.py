@@ -177,8 +177,7 @@ def test_step_follows_the_architecture_order():
         'plant.outputs', 'guidance.command', 'outer_obs.disturbance_estimate',
         'inner_obs.disturbance_estimate', 'ctrl_loops.outer_control_step',
         'ctrl_loops.inner_control_step', 'plant.truth_lumped_terms',
-        'obs_loops.outer_observer_update', 'outer_obs.update',
-        'obs_loops.inner_observer_update', 'inner_obs.update',
+        'obs_loops.outer_observer_update', 'obs_loops.inner_observer_update',
         'guidance.update', 'plant.step']
 
 
@@ -251,3 +250,44 @@ def test_acceleration_limit_beyond_the_actuator_is_rejected(tmp_path):
     path.write_text(yaml.safe_dump(doc))
     with pytest.raises(scenarios.ScenarioError, match=r'acceleration_limit\[0\]'):
         scenarios.resolve(params_path=str(path))
+
+
+@pytest.mark.parametrize('scenario, gains', [('proposed', 'theory'), ('steso', 'paper'),
+                                             ('compared', 'paper')])
+def test_compiled_flight_equals_the_python_stepped_loop(scenario, gains):
+    """`run` (the compiled flight) and `step` (one adapter call per part, as the nodes make
+    them) give the same rows bit for bit, for every observer and law."""
+    spec = scenarios.resolve(scenario, gains, duration_s=8.0)
+    flown = closed_loop.ClosedLoop(spec).run().timeseries.to_array()
+    loop = closed_loop.ClosedLoop(spec)
+    stepped = np.array([loop.step() for _ in range(spec.steps)])
+    np.testing.assert_array_equal(stepped, flown)
+
+
+def test_interpreted_source_equals_the_compiled_flight(tmp_path):
+    """NUMBA_DISABLE_JIT=1 runs the same source as plain Python: the rows agree to 1e-12
+    (the compiled code keeps IEEE semantics and the source's operation order)."""
+    import os
+    import subprocess
+    import sys
+    spec = scenarios.resolve('proposed', 'paper', duration_s=1.0)
+    flown = closed_loop.ClosedLoop(spec).run().timeseries.to_array()
+    out = tmp_path / 'rows.npy'
+    code = ('import numpy as np; from rlv_bringup.core import closed_loop, scenarios; '
+            "spec = scenarios.resolve('proposed', 'paper', duration_s=1.0); "
+            f"np.save({str(out)!r}, closed_loop.ClosedLoop(spec).run().timeseries.to_array())")
+    subprocess.run([sys.executable, '-c', code], check=True, timeout=600,
+                   env=dict(os.environ, NUMBA_DISABLE_JIT='1'))
+    np.testing.assert_allclose(np.load(out), flown, rtol=1e-12, atol=1e-12)
+
+
+def test_compiled_flight_stops_on_a_failing_part_without_its_row():
+    """A plant leaving the atmosphere model stops the compiled flight with the cause named,
+    the rows up to the step before kept (what `step` raising gives)."""
+    spec = _spec(duration_s=2.0, overrides={('rlv_plant', 'initial.altitude'): 99999.9,
+                                            ('rlv_plant', 'initial.flight_path_angle_deg'):
+                                            30.0})
+    result = closed_loop.ClosedLoop(spec).run()
+    assert result.status in ('error', 'diverged')
+    assert 'outside the US76 model range' in result.message
+    assert len(result.timeseries) == result.steps
