@@ -28,6 +28,8 @@ if [ -z "${ROS_DOMAIN_ID:-}" ]; then
   unset _rlv_i _rlv_id _rlv_lock_dir
 fi
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# The compiled flight software's machine code (numba cache), warmed by setup.sh.
+export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$RLV_VENV/numba-cache}"
 export PYTHONUNBUFFERED=1
 export MPLBACKEND=Agg
 rlv_activate() {

@@ -63,6 +63,16 @@ if [ ${#stale[@]} -gt 0 ]; then
 fi
 AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }
+# Compile the per-step functions once per install (numba's cache keys a function on its own
+# file only, not on the compiled functions it calls: a fresh cache after any reinstall).
+recompile=0
+[ -d "$NUMBA_CACHE_DIR" ] || recompile=1
+for p in "${stale[@]}"; do grep -rqs "core.jit import compiled" "$p" && recompile=1; done
+if [ "$recompile" = 1 ]; then
+  rm -rf "$NUMBA_CACHE_DIR"
+  AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -m rlv_bringup.warmup \
+    || { echo "setup: compiling the flight software failed" >&2; exit 1; }
+fi
 # Stamp the hashes taken BEFORE the install: a file edited meanwhile makes the next run reinstall.
 for p in "${stale[@]}"; do echo "${new_hash[$(basename "$p")]}" > "$stamp_dir/pkg-$(basename "$p")"; done
 echo "setup: done in $(( $(date +%s) - start )) s; venv size $(du -sh "$RLV_VENV" | cut -f1)"
