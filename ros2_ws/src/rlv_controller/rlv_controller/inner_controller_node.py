@@ -14,12 +14,14 @@ from geometry_msgs.msg import Vector3Stamped
 from rlv_common import topics
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
+from rlv_common.core.jit import warm_up
 from rlv_common.reactive import ReactiveNode
 
 INPUTS = (topics.ANGULAR_VELOCITY, topics.RATE_COMMAND, topics.RATE_COMMAND_RATE,
           topics.INNER_ESTIMATE)
 REALTIME_TRIGGER = (topics.RATE_COMMAND, topics.RATE_COMMAND_RATE)
 _NAN3 = (math.nan, math.nan, math.nan)
+ZERO3 = (0.0, 0.0, 0.0)
 
 
 class InnerControllerNode(ReactiveNode):
@@ -34,6 +36,7 @@ class InnerControllerNode(ReactiveNode):
         self.controller = build_core(
             self, lambda block: st.InnerLoopController(st.InnerControllerGains.from_params(
                 block)), flat, 'inner-loop controller')
+        warm_up(ctrl_loops.inner_control_step, self.controller, *[ZERO3] * 4, self.dt)
         self._publish_torque = self.vector_publisher(topics.TORQUE_COMMAND)
         self._publish_demand = self.vector_publisher(topics.TORQUE_DEMAND)
         self.setup_inputs([(name, Vector3Stamped) for name in INPUTS],

@@ -12,7 +12,10 @@ from geometry_msgs.msg import Vector3Stamped
 from rlv_common import topics
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
+from rlv_common.core.jit import warm_up
 from rlv_common.reactive import ReactiveNode
+
+ZERO3 = (0.0, 0.0, 0.0)
 
 INPUTS = (topics.ATTITUDE, topics.EULER_ANGLES, topics.ATTITUDE_COMMAND,
           topics.ATTITUDE_COMMAND_RATE, topics.OUTER_ESTIMATE)
@@ -31,6 +34,7 @@ class OuterControllerNode(ReactiveNode):
         self.controller = build_core(
             self, lambda block: st.OuterLoopController(st.OuterControllerGains.from_params(
                 block)), flat, 'outer-loop controller')
+        warm_up(ctrl_loops.outer_control_step, self.controller, *[ZERO3] * 5, self.dt)
         self._publish_rate = self.vector_publisher(topics.RATE_COMMAND)
         self._publish_rate_rate = self.vector_publisher(topics.RATE_COMMAND_RATE)
         self.setup_inputs([(name, Vector3Stamped) for name in INPUTS],

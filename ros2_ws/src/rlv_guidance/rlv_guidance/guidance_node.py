@@ -13,6 +13,7 @@ from rlv_common import topics
 from rlv_common.conversions import LAUNCH_FRAME
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
+from rlv_common.core.jit import warm_up
 from rlv_common.reactive import ReactiveNode
 
 
@@ -26,6 +27,7 @@ class GuidanceNode(ReactiveNode):
             self, getattr(guidance_core, 'PARAMETER_DEFAULTS', None))
         config = build_core(self, guidance_core.GuidanceConfig.from_params, flat, 'guidance')
         self.guidance = build_core(self, guidance_core.Guidance, config, 'guidance')
+        warm_up(guidance_core.Guidance.warm_up_step, self.guidance, self.dt)
         self._publish_command = self.vector_publisher(topics.ATTITUDE_COMMAND, LAUNCH_FRAME)
         self._publish_rate = self.vector_publisher(topics.ATTITUDE_COMMAND_RATE, LAUNCH_FRAME)
         self._reset_done = False

@@ -23,10 +23,12 @@ from rlv_common import topics
 from rlv_common.node_main import main as node_main
 from rlv_common.node_main import ParameterValueError
 from rlv_common.node_params import build_core, declare_core_parameters
+from rlv_common.core.jit import warm_up
 from rlv_common.reactive import ReactiveNode
 
 OBSERVER_KINDS = ('seso', 'steso')
 LOOPS = ('outer', 'inner')
+ZERO3 = (0.0, 0.0, 0.0)
 
 OUTER_INPUTS = (topics.ATTITUDE, topics.ANGULAR_VELOCITY, topics.EULER_ANGLES,
                 topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE)
@@ -67,6 +69,7 @@ class ObserverNode(ReactiveNode):
         if self.loop == 'outer':
             self._publish = self.vector_publisher(topics.OUTER_ESTIMATE)
             self.on_step = self._outer_step
+            warm_up(obs_loops.outer_observer_update, self.observer, *[ZERO3] * 5, self.dt)
             self.setup_inputs([(name, Vector3Stamped) for name in OUTER_INPUTS],
                               trigger=OUTER_TRIGGER)
         else:
@@ -77,6 +80,8 @@ class ObserverNode(ReactiveNode):
             self.inertia = build_core(self, _inertia, flat['inertia'], 'inner observer')
             self._publish = self.vector_publisher(topics.INNER_ESTIMATE)
             self.on_step = self._inner_step
+            warm_up(obs_loops.inner_observer_update, self.observer, *[ZERO3] * 4,
+                    tuple(self.inertia.tolist()), self.dt)
             self.setup_inputs([(name, Vector3Stamped) for name in INNER_INPUTS],
                               trigger=INNER_TRIGGER)
 

@@ -10,6 +10,19 @@ instead of a Python exception from inside compiled code.
 
 ``NUMBA_DISABLE_JIT=1`` runs the same source as plain Python (the benchmark's base).
 """
+import copy
+
 import numba
 
 compiled = numba.njit(cache=True, error_model='numpy')
+
+
+def warm_up(step, core, *args):
+    """Run ``step(copy of core, *args)`` once and discard the copy.
+
+    Loads (or compiles) the compiled functions of a per-step path before a run starts, so
+    that a node's first input costs neither a compilation nor a cache load (its watchdog
+    starts on the first input). Values do not matter, only the argument types: pass what the
+    step receives at run time (float64 arrays or 3-tuples of floats, float dt).
+    """
+    return step(copy.deepcopy(core), *args)

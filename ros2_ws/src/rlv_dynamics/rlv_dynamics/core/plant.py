@@ -31,7 +31,7 @@ import math
 import numpy as np
 from rlv_common.core import frames
 from rlv_common.core.angles import unwrap_near
-from rlv_common.core.jit import compiled
+from rlv_common.core.jit import compiled, warm_up
 
 from rlv_dynamics.core import fast_dynamics as fd
 from rlv_dynamics.core.aerodynamics import AeroModel
@@ -83,6 +83,7 @@ class RLVPlant:
             self.aero, self.atmosphere, c.disturbance, self.inertia, self.inertia_nominal,
             self.mass, self._mu, self._re, c.aero_enabled, self._limit)
         self.reset()
+        warm_up(RLVPlant.warm_up_step, self, c.dt)
 
     # ------------------------------------------------------------------ state handling
     def reset(self):
@@ -230,6 +231,17 @@ class RLVPlant:
     def applied_torque(self):
         """Control torque applied over the last step (clamped) [N m], ndarray (3,)."""
         return self.applied.copy()
+
+    def warm_up_step(self, dt):
+        """Truth terms and a step at the initial state (for ``rlv_common.core.jit.warm_up``).
+
+        A state outside the model (the run's first step will name it) is not an error here.
+        """
+        try:
+            self.truth_lumped_terms((0.0, 0.0, 0.0))
+            self.step((0.0, 0.0, 0.0), dt)
+        except PlantError:
+            pass
 
     # ------------------------------------------------------------------ outputs
     def outputs(self):

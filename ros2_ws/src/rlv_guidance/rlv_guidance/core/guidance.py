@@ -215,6 +215,12 @@ class Guidance:
         guidance_step(self.state, self.filter.state, self.filter.natural_frequency, *inputs,
                       float(dt), self.config_vector, self.schedules)
 
+    def warm_up_step(self, dt):
+        """A reset and an update on neutral inputs (for ``rlv_common.core.jit.warm_up``)."""
+        inputs = (10.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (1000.0, 0.0, 0.0))
+        self.reset(*inputs)
+        self.update(*inputs, dt)
+
     @property
     def raw_command(self):
         """The raw command of the last reset/update, ndarray (3,) [rad]."""
