@@ -177,12 +177,15 @@ def main(argv=None):
         'wall_time_s': wall, 'real_time_factor': rtf,
         'real_time_factors': [spec.duration_s / w for w in walls],
         'cpu_us_per_step_median': 1e6 * statistics.median(cpus) / spec.steps,
+        'cpu_real_time_factor': spec.duration_s / statistics.median(cpus),
         'us_per_step': us_per_step, 'status': status,
         'target_met': rtf >= TARGET_RTF})
     print(f'  {args.flights} flights: median {wall:.3f} s wall, real-time factor {rtf:.0f}x '
           f'(target {TARGET_RTF:g}x: {"met" if rtf >= TARGET_RTF else "NOT met"}); '
           f'{us_per_step:.2f} us per step wall, '
-          f'{figures["cpu_us_per_step_median"]:.2f} us CPU; status {status}')
+          f'{figures["cpu_us_per_step_median"]:.2f} us CPU (CPU-time real-time factor '
+          f'{figures["cpu_real_time_factor"]:.0f}x: the wall figure on an idle core); '
+          f'status {status}')
     _, profiled, _ = fly(spec, profile=True)
     rows = split_table(profiled)
     figures['profiled_wall_time_s'] = profiled.wall_time_s
