@@ -37,8 +37,14 @@ for p in "${pkgs[@]}"; do
     stale+=("$p")
   fi
 done
+# The compiled sources (the decorator and every module that uses it) name the numba cache.
+jit_hash=$({ echo ros2_ws/src/rlv_common/rlv_common/core/jit.py; \
+  grep -rl --include='*.py' "core.jit import compiled" ros2_ws/src; } | sort | xargs sha256sum \
+  | sha256sum | cut -c1-16)
+jit_dir="$RLV_VENV/numba-cache-$jit_hash"
 if [ -f "$stamp_dir/requirements" ] && [ "$(cat "$stamp_dir/requirements")" = "$req_hash" ] \
-   && [ ${#stale[@]} -eq 0 ]; then
+   && [ ${#stale[@]} -eq 0 ] && [ -f "$RLV_VENV/numba-cache/.warm" ] \
+   && [ "$(readlink "$RLV_VENV/numba-cache")" = "$jit_dir" ]; then
   [ "$quiet_if_fresh" = 1 ] || echo "setup: .venv is up to date ($RLV_VENV)"
   exit 0
 fi
@@ -63,15 +69,19 @@ if [ ${#stale[@]} -gt 0 ]; then
 fi
 AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }
-# Compile the per-step functions once per install (numba's cache keys a function on its own
-# file only, not on the compiled functions it calls: a fresh cache after any reinstall).
-recompile=0
-[ -d "$NUMBA_CACHE_DIR" ] || recompile=1
-for p in "${stale[@]}"; do grep -rqs "core.jit import compiled" "$p" && recompile=1; done
-if [ "$recompile" = 1 ]; then
-  rm -rf "$NUMBA_CACHE_DIR"
-  AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -m rlv_bringup.warmup \
-    || { echo "setup: compiling the flight software failed" >&2; exit 1; }
+# Compile the per-step functions once per version of the compiled sources: the machine code
+# goes to a cache directory named after their hash (numba keys a cached function on its own
+# file only, not on the compiled functions it calls), and .venv/numba-cache (NUMBA_CACHE_DIR,
+# scripts/env.sh) points at it once it is complete; running processes never see a cache
+# being emptied.
+if [ ! -f "$RLV_VENV/numba-cache/.warm" ] || [ "$(readlink "$RLV_VENV/numba-cache")" != "$jit_dir" ]; then
+  mkdir -p "$jit_dir"
+  NUMBA_CACHE_DIR="$jit_dir" AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" \
+    -m rlv_bringup.warmup || { echo "setup: compiling the flight software failed" >&2; exit 1; }
+  touch "$jit_dir/.warm"
+  [ -L "$RLV_VENV/numba-cache" ] || rm -rf "$RLV_VENV/numba-cache"
+  rm -rf "$RLV_VENV/numba-cache.tmp" && ln -s "$jit_dir" "$RLV_VENV/numba-cache.tmp" \
+    && mv -T "$RLV_VENV/numba-cache.tmp" "$RLV_VENV/numba-cache"
 fi
 # Stamp the hashes taken BEFORE the install: a file edited meanwhile makes the next run reinstall.
 for p in "${stale[@]}"; do echo "${new_hash[$(basename "$p")]}" > "$stamp_dir/pkg-$(basename "$p")"; done
