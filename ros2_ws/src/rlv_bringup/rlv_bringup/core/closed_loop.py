@@ -41,13 +41,18 @@ import time
 import numpy as np
 from rlv_common.core.angles import wrap_pi
 from rlv_common.core.jit import compiled
-from rlv_controller.core.inner_law import inner_law_step, S_UNSATURATED
+from rlv_controller.core import loops as ctrl_loops
+from rlv_controller.core.gains import InnerControllerGains, OuterControllerGains
+from rlv_controller.core.inner_law import inner_law_step, InnerLoopController, S_UNSATURATED
 from rlv_controller.core.linear3 import SINGULAR_DET, singular_error
 from rlv_controller.core.loops import outer_control
+from rlv_controller.core.outer_law import OuterLoopController
 from rlv_dynamics.core import fast_dynamics as fd
 from rlv_dynamics.core import plant_outputs as po
-from rlv_dynamics.core.plant import PlantError, truth_at, unwrap_euler
-from rlv_guidance.core.guidance import guidance_step
+from rlv_dynamics.core.plant import PlantConfig, PlantError, RLVPlant, truth_at, unwrap_euler
+from rlv_guidance.core.guidance import Guidance, GuidanceConfig, guidance_step
+from rlv_observer.core import loops as obs_loops
+from rlv_observer.core.factory import inertia_from_params, make_observer
 from rlv_observer.core.loops import inner_observer_step, outer_observer_step
 
 from rlv_bringup.core import timeseries as tsc
@@ -93,12 +98,12 @@ def check_row(row, bound=None):
     row = np.asarray(row, dtype=float)
     if row_within_bounds(row, bound):
         return
-    if not np.isfinite(row[:_FINITE_CHECK_END]).all():
-        bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:_FINITE_CHECK_END])
+    if not np.isfinite(row[:tsc.FINITE_REQUIRED_END]).all():
+        bad = [name for name, value in zip(tsc.STANDARD_COLUMNS, row[:tsc.FINITE_REQUIRED_END])
                if not math.isfinite(value)]
         raise DivergenceError(f'non-finite {", ".join(bad)} at t = {row[0]:.2f} s')
     for j, name in enumerate(tsc.ATTITUDE_COLUMNS):
-        error = wrap_pi(row[1 + j] - row[7 + j])
+        error = wrap_pi(row[tsc.ATTITUDE_START + j] - row[tsc.COMMAND_START + j])
         if abs(error) > bound:
             raise DivergenceError(
                 f'{name} tracking error {math.degrees(error):.2f} deg exceeds '
@@ -108,23 +113,13 @@ def check_row(row, bound=None):
 @compiled
 def row_within_bounds(row, bound):
     """The test of `check_row`: columns t .. torque finite, attitude errors within bound."""
-    for j in range(_FINITE_CHECK_END):
+    for j in range(tsc.FINITE_REQUIRED_END):
         if not math.isfinite(row[j]):
             return False
     for j in range(3):
-        if abs(wrap_pi(row[1 + j] - row[7 + j])) > bound:
+        if abs(wrap_pi(row[tsc.ATTITUDE_START + j] - row[tsc.COMMAND_START + j])) > bound:
             return False
     return True
-
-
-def make_observer(kind, params):
-    """A 3-dimensional SESO (eqs. 5/15) or STESO (eq. 42) from an observer node block."""
-    from rlv_observer.core import seso, steso
-    if kind == 'seso':
-        return seso.SESO(seso.SESOGains.from_params(params))
-    if kind == 'steso':
-        return steso.STESO(steso.STESOGains.from_params(params))
-    raise ValueError(f'unknown observer {kind!r}; expected "seso" or "steso"')
 
 
 def replay_observers(series, spec, kind):
@@ -144,10 +139,9 @@ def replay_observers(series, spec, kind):
     tuple of numpy.ndarray
         ``(df_hat, dd_hat)``, shape (n, 3) each [rad/s, rad/s^2].
     """
-    from rlv_observer.core import loops as obs_loops
     outer = make_observer(kind, spec.params['outer_observer'])
     inner = make_observer(kind, spec.params['inner_observer'])
-    inertia = _inertia(spec.params['inner_observer'])
+    inertia = inertia_from_params(spec.params['inner_observer'])
     dt = float(spec.dt)
     cols = series.columns_array
     attitude, rates = cols(tsc.ATTITUDE_COLUMNS), cols(tsc.RATE_COLUMNS)
@@ -171,35 +165,18 @@ class _Components:
     """The six parts of the loop, built from the per-node parameter blocks of a `RunSpec`."""
 
     def __init__(self, spec):
-        # Imported here so that this module (and the summary/plots) import without them.
-        from rlv_controller.core import loops as ctrl_loops
-        from rlv_controller.core import super_twisting as st
-        from rlv_dynamics.core import plant as plant_mod
-        from rlv_guidance.core import guidance as guidance_mod
-        from rlv_observer.core import loops as obs_loops
-
         params = spec.params
         self.ctrl_loops = ctrl_loops
         self.obs_loops = obs_loops
-        self.plant = plant_mod.RLVPlant(plant_mod.PlantConfig.from_params(params['rlv_plant']))
-        self.guidance = guidance_mod.Guidance(
-            guidance_mod.GuidanceConfig.from_params(params['rlv_guidance']))
+        self.plant = RLVPlant(PlantConfig.from_params(params['rlv_plant']))
+        self.guidance = Guidance(GuidanceConfig.from_params(params['rlv_guidance']))
         self.outer_obs = make_observer(spec.observer, params['outer_observer'])
         self.inner_obs = make_observer(spec.observer, params['inner_observer'])
-        self.outer_ctrl = st.OuterLoopController(
-            st.OuterControllerGains.from_params(params['outer_controller']))
-        self.inner_ctrl = st.InnerLoopController(
-            st.InnerControllerGains.from_params(params['inner_controller']))
-        self.inertia = _inertia(params['inner_observer'])
-
-
-def _inertia(block):
-    if 'inertia' not in block:
-        raise ComponentError('missing parameter inner_observer.inertia (J0 diagonal)')
-    inertia = np.asarray(block['inertia'], dtype=float)
-    if inertia.shape != (3,) or not np.all(inertia > 0.0):
-        raise ComponentError(f'inner_observer.inertia must be 3 values > 0, got {inertia!r}')
-    return inertia
+        self.outer_ctrl = OuterLoopController(
+            OuterControllerGains.from_params(params['outer_controller']))
+        self.inner_ctrl = InnerLoopController(
+            InnerControllerGains.from_params(params['inner_controller']))
+        self.inertia = inertia_from_params(params['inner_observer'])
 
 
 class ClosedLoop:
@@ -415,9 +392,6 @@ class ClosedLoop:
 
 
 _NAN3 = np.full(3, np.nan)
-# Columns that must stay finite (time .. torque); the demand and the rest may be NaN.
-_FINITE_CHECK_END = 1 + 3 * 7
-
 # Outcome of the compiled flight: ok, diverged (the last row is out of bounds), or the
 # failure a component of `step` would raise (value: altitude or det R).
 (FLIGHT_OK, FLIGHT_DIVERGED, FLIGHT_OUTPUTS_OUTSIDE, FLIGHT_SINGULAR, FLIGHT_PLANT_OUTSIDE,

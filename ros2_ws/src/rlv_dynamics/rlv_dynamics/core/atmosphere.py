@@ -16,9 +16,9 @@ scale height of the top 1 km (isothermal layer) and the speed of sound is held, 
 """
 import argparse
 import csv
+from importlib import resources
 import math
 import os
-from importlib import resources
 
 import numpy as np
 from rlv_common.core.jit import compiled

@@ -4,7 +4,7 @@ Executive summary
 -----------------
 At step k the raw command is
 
-* ``alpha_raw = alpha_schedule(Mach_k)`` (design notes' Mach corridor),
+* ``alpha_raw = alpha_schedule(Mach_k)`` (the Mach corridor of docs/guidance.md),
 * ``beta_raw = beta_d`` (0 by default),
 * ``gamma_raw``: the Euler roll (pitch-yaw-roll order of docs/architecture.md) of the
   attitude that has ``alpha_raw``, ``beta_raw`` and the bank ``bank_schedule(t_k)`` for the
@@ -33,9 +33,16 @@ from rlv_common.core.jit import compiled
 from rlv_common.core.params import ParamFileError
 
 from rlv_guidance.core.command_filter import CommandFilter, filter_step
-from rlv_guidance.core.profile import (alpha_schedule, interpolate, bank_schedule, DEFAULT_ALPHA_DEG,
-                                       DEFAULT_ALPHA_MACH, DEFAULT_BANK_DEG, DEFAULT_BANK_TIME,
-                                       ScheduleError)
+from rlv_guidance.core.profile import (
+    alpha_schedule,
+    bank_schedule,
+    DEFAULT_ALPHA_DEG,
+    DEFAULT_ALPHA_MACH,
+    DEFAULT_BANK_DEG,
+    DEFAULT_BANK_TIME,
+    interpolate,
+    ScheduleError,
+)
 
 PARAMETER_DEFAULTS = {
     'dt': 0.01,                                         # s

@@ -16,8 +16,11 @@ reference loop's compiled flight calls the same steps.
 """
 import numpy as np
 from rlv_common.core.angles import wrap_angle, wrap_pi
-from rlv_common.core.com_model import (attitude_kinematics_matrix, inner_known_rate,
-                                       kinematics_times)
+from rlv_common.core.com_model import (
+    attitude_kinematics_matrix,
+    inner_known_rate,
+    kinematics_times,
+)
 from rlv_common.core.jit import compiled
 
 from .eso import as_vector, check_dt, eso_step, floats3

@@ -22,7 +22,6 @@ reported by the gain checker).
 from dataclasses import dataclass
 
 import numpy as np
-
 from rlv_common.core.params import require_number
 
 from .eso import ExtendedStateObserver, GAINS_SIZE, K_A, K_BETA_1, K_BETA_2, K_BETA_3, \
