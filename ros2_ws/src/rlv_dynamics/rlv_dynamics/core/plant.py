@@ -145,7 +145,17 @@ class RLVPlant:
     def clamp_torque(self, torque):
         """The torque the actuators apply: ``torque`` clipped to +-torque_limit per axis.
 
-        Returns an ndarray (3,) [N m] (``fast_dynamics.clamp_torque``).
+        Returns a 3-tuple of floats [N m] (``fast_dynamics.clamp_torque``).
+
+        Raises
+        ------
+        PlantError
+            If ``torque`` is not 3 finite numbers.
+        """
+        return tuple(self._clamped(torque).tolist())
+
+    def _clamped(self, torque):
+        """`clamp_torque` as an ndarray (3,), the compiled functions' argument.
 
         Raises
         ------
@@ -193,7 +203,7 @@ class RLVPlant:
         """
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
             raise PlantError(f'dt must be a positive finite number of seconds, got {dt!r}')
-        mc = self.clamp_torque(torque)
+        mc = self._clamped(torque)
         status, altitude = fd.rk4_step(self.x, mc, self._time, float(dt), self.model,
                                        self.tables)
         if status == fd.STEP_OUT_OF_ATMOSPHERE:
@@ -264,7 +274,7 @@ class RLVPlant:
         tuple of ndarray
             ``(dOmega_dt, domega_dt)``.
         """
-        mc = self.clamp_torque(torque)
+        mc = self._clamped(torque)
         d_att, d_omega, _ = attitude_rates(self.x, self._f(self._time, self.x, mc))
         return np.array(d_att), np.array(d_omega)
 
@@ -280,7 +290,7 @@ class RLVPlant:
         tuple of ndarray
             ``(df_true, dd_true)``, shape (3,) each.
         """
-        mc = self.clamp_torque(torque)
+        mc = self._clamped(torque)
         return truth_at(self.x, self.euler, mc, self._time, self.model, self.tables)
 
 
