@@ -10,7 +10,8 @@ Everything runs pinned to one CPU core. In order:
    never inside a timed figure.
 3. ``--flights`` flights of ``--duration`` s as ``run_reference.sh`` flies them (every step
    recorded): the real-time factor RTF = simulated time / wall time, median over the flights
-   (``real_time_factor`` of the JSON), and the CPU time per step.
+   (``real_time_factor`` of the JSON), and the CPU time per step (``cpu_real_time_factor``:
+   on a shared machine the wall time also counts the time other processes held the core).
 4. **Cost split**: one flight stepped from Python with every part timed by
    ``time.perf_counter`` (plant = outputs + truth lumped terms + RK4 step, guidance =
    command + update, observers = estimates + updates, controllers = outer + inner step,
@@ -184,7 +185,8 @@ def main(argv=None):
           f'(target {TARGET_RTF:g}x: {"met" if rtf >= TARGET_RTF else "NOT met"}); '
           f'{us_per_step:.2f} us per step wall, '
           f'{figures["cpu_us_per_step_median"]:.2f} us CPU (CPU-time real-time factor '
-          f'{figures["cpu_real_time_factor"]:.0f}x: the wall figure on an idle core); '
+          f'{figures["cpu_real_time_factor"]:.0f}x, about the wall figure of an otherwise '
+          f'idle core); '
           f'status {status}')
     _, profiled, _ = fly(spec, profile=True)
     rows = split_table(profiled)
