@@ -33,8 +33,7 @@ import sys
 import tempfile
 import time
 
-from rlv_bringup.core import closed_loop
-from rlv_bringup.core import scenarios
+from rlv_bringup.core import closed_loop, scenarios
 
 TARGET_RTF = 1000.0
 _CHILD_FLAG = '--child'

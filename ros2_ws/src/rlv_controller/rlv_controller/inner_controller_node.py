@@ -11,9 +11,9 @@ import math
 
 from geometry_msgs.msg import Vector3Stamped
 from rlv_common import topics
+from rlv_common.core.jit import warm_up
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
-from rlv_common.core.jit import warm_up
 from rlv_common.reactive import ReactiveNode
 
 from rlv_controller.core import loops as ctrl_loops

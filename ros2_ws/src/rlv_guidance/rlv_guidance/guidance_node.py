@@ -10,9 +10,9 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rlv_common import topics
 from rlv_common.conversions import LAUNCH_FRAME
+from rlv_common.core.jit import warm_up
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
-from rlv_common.core.jit import warm_up
 from rlv_common.reactive import ReactiveNode
 
 from rlv_guidance.core import guidance as guidance_core

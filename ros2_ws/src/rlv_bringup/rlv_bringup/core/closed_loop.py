@@ -50,7 +50,7 @@ from rlv_controller.core.outer_law import OuterLoopController
 from rlv_dynamics.core import fast_dynamics as fd
 from rlv_dynamics.core import plant_outputs as po
 from rlv_dynamics.core.plant import PlantConfig, PlantError, RLVPlant, truth_at, unwrap_euler
-from rlv_guidance.core.guidance import Guidance, GuidanceConfig, guidance_step
+from rlv_guidance.core.guidance import Guidance, guidance_step, GuidanceConfig
 from rlv_observer.core import loops as obs_loops
 from rlv_observer.core.factory import inertia_from_params, make_observer
 from rlv_observer.core.loops import inner_observer_step, outer_observer_step

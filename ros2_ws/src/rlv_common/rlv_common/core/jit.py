@@ -9,10 +9,18 @@ caller of a compiled function (reference loop, nodes, campaigns) gets the same b
 instead of a Python exception from inside compiled code.
 
 ``NUMBA_DISABLE_JIT=1`` runs the same source as plain Python (the benchmark's base).
+A process started without ``NUMBA_CACHE_DIR`` (not through the scripts) uses the same cache
+when its interpreter is the venv's (``<venv>/numba-cache``).
 """
 import copy
+import os
+import sys
 
 import numba
+
+_VENV_CACHE = os.path.join(sys.prefix, 'numba-cache')
+if not numba.config.CACHE_DIR and os.path.isdir(_VENV_CACHE):
+    numba.config.CACHE_DIR = _VENV_CACHE
 
 compiled = numba.njit(cache=True, error_model='numpy')
 

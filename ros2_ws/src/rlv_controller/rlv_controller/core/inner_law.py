@@ -19,8 +19,18 @@ from rlv_common.core.jit import compiled
 
 from .gains import InnerControllerGains
 from .inputs import check_dt, floats3
-from .loop_base import (commit, G_ANTI_WINDUP, G_K, G_LAW_A, G_LAW_B, G_LAW_FLAG, S_CHI,
-                        S_LAW, surface_terms, SuperTwistingLoop)
+from .loop_base import (
+    commit,
+    G_ANTI_WINDUP,
+    G_K,
+    G_LAW_A,
+    G_LAW_B,
+    G_LAW_FLAG,
+    S_CHI,
+    S_LAW,
+    SuperTwistingLoop,
+    surface_terms,
+)
 
 # The inner law's slots of the gains vector (loop_base): J0, torque limit, feed-forward.
 G_INERTIA, G_TORQUE_LIMIT, G_FEED_FORWARD = G_LAW_A, G_LAW_B, G_LAW_FLAG

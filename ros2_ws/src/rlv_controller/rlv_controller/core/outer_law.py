@@ -18,8 +18,19 @@ from rlv_common.core.jit import compiled
 from .gains import NO_LIMIT, OuterControllerGains
 from .inputs import check_dt, ControllerInputError, floats3
 from .linear3 import cramer_solve3, SINGULAR_DET, singular_error
-from .loop_base import (commit, G_ANTI_WINDUP, G_K, G_LAW_A, G_LAW_B, G_LAW_FLAG, NO_HOLD,
-                        S_CHI, S_LAW, surface_terms, SuperTwistingLoop)
+from .loop_base import (
+    commit,
+    G_ANTI_WINDUP,
+    G_K,
+    G_LAW_A,
+    G_LAW_B,
+    G_LAW_FLAG,
+    NO_HOLD,
+    S_CHI,
+    S_LAW,
+    SuperTwistingLoop,
+    surface_terms,
+)
 from .rate_limiter import limit_rate_command, outer_holds
 
 # The outer law's slots of the gains vector (loop_base): rate limit, acceleration limit,

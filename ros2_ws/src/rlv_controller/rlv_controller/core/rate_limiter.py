@@ -4,7 +4,6 @@ from rlv_common.core.jit import compiled
 from .linear3 import matvec3
 
 
-
 @compiled
 def limit_rate_command(omega, previous, rate_limit, acceleration_limit, dt):
     """Apply the rate limit, then the acceleration limit; both keep the direction.

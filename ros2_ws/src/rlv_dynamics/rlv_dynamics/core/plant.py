@@ -38,8 +38,12 @@ from rlv_dynamics.core.aerodynamics import AeroModel
 from rlv_dynamics.core.atmosphere import US76Atmosphere
 from rlv_dynamics.core.initial_conditions import initial_state
 from rlv_dynamics.core.plant_config import DEG, PARAMETER_DEFAULTS, PlantConfig  # noqa: F401
-from rlv_dynamics.core.plant_outputs import (O_ALTITUDE, output_vector,  # noqa: F401
-                                             outputs_from_vector, PlantOutputs)
+from rlv_dynamics.core.plant_outputs import (  # noqa: F401
+    O_ALTITUDE,
+    output_vector,
+    outputs_from_vector,
+    PlantOutputs,
+)
 from rlv_dynamics.core.truth_terms import attitude_rates, lumped_terms
 from rlv_dynamics.core.vehicle import load_vehicle, VehicleFileError  # noqa: F401 (re-export)
 

@@ -29,7 +29,6 @@ observers' corrections.
 import math
 
 import numpy as np
-
 from rlv_common.core.jit import compiled
 from rlv_common.core.vectors import floats3 as _floats3
 

@@ -32,8 +32,17 @@ from dataclasses import dataclass
 import numpy as np
 from rlv_common.core.params import require_number
 
-from .eso import ExtendedStateObserver, GAINS_SIZE, K_A, K_B, K_BETA_1, K_BETA_2, K_KIND, \
-    K_SIGN, KIND_SESO
+from .eso import (
+    ExtendedStateObserver,
+    GAINS_SIZE,
+    K_A,
+    K_B,
+    K_BETA_1,
+    K_BETA_2,
+    K_KIND,
+    K_SIGN,
+    KIND_SESO,
+)
 
 
 @dataclass(frozen=True)

@@ -24,8 +24,18 @@ from dataclasses import dataclass
 import numpy as np
 from rlv_common.core.params import require_number
 
-from .eso import ExtendedStateObserver, GAINS_SIZE, K_A, K_BETA_1, K_BETA_2, K_BETA_3, \
-    K_BETA_4, K_KIND, K_SIGN, KIND_STESO
+from .eso import (
+    ExtendedStateObserver,
+    GAINS_SIZE,
+    K_A,
+    K_BETA_1,
+    K_BETA_2,
+    K_BETA_3,
+    K_BETA_4,
+    K_KIND,
+    K_SIGN,
+    KIND_STESO,
+)
 
 _KEYS = ('beta_1', 'beta_2', 'beta_3', 'beta_4', 'a')
 
