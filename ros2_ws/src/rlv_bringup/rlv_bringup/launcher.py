@@ -6,7 +6,7 @@ Usage::
         [--scenario proposed|steso|compared] [--gains paper|theory]
         [--mode lockstep|realtime] [--duration S] [--params FILE] [--record BAG_DIR]
         [--no-record] [--summary FILE.json] [--timeseries FILE.csv] [--composed]
-        [--run-dir DIR] [--quiet]
+        [--run-dir DIR] [--replace NODE=COMMAND]... [--external NODE]... [--quiet]
 
 What it does (docs/node-graph.md): resolves the scenario exactly as the reference loop does
 (`rlv_bringup.core.scenarios.resolve`), writes the effective ROS 2 parameter file into the
@@ -55,11 +55,13 @@ import time
 
 import numpy as np
 from rlv_common import topics
-from rlv_common.node_main import PUBLISH_COUNTS_ENV
+from rlv_common.node_main import EXIT_STALLED, PUBLISH_COUNTS_ENV
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
 import yaml
 
+from rlv_bringup import replacements
 from rlv_bringup.core import scenarios, timeseries
+from rlv_bringup.core.summary import overshoot_headline
 
 EXIT_OK = 0
 CHECKED_COLUMNS = timeseries.FINITE_REQUIRED_END  # t .. torque: required finite
@@ -79,6 +81,7 @@ STALL_MARGIN = 5.0  # s past --stall-timeout: the nodes' own watchdogs report fi
 STOP_GRACE = (2.0, 1.5, 1.0)  # SIGINT, SIGTERM, SIGKILL waits: 4.5 s < 5 s
 RECORDER_STOP_GRACE = (30.0, 3.0, 1.0)  # the recorder drains and closes its bag first
 CLOCK_DECIMATION = topics.CLOCK_DECIMATION
+STALL_GRACE = 2.0  # s: > the 0.25 s watchdog period of every node, with margin for load
 
 
 def node_specs(observer, mode):
@@ -160,6 +163,23 @@ def node_argv(module, node_name, params_file, extra=(), params=None):
     return argv
 
 
+def graph_argvs(specs, params_file, replaced=None):
+    """``[(node_name, argv)]`` of the processes to start for ``specs`` (`node_specs`).
+
+    A replaced node runs its user's command plus `replacements.ros_args`; an external node
+    is left out (started elsewhere, docs/node-contract.md).
+    """
+    replaced = replaced or replacements.Replacements()
+    argvs = []
+    for name, module, extra, params in specs:
+        if name in replaced.commands:
+            argvs.append((name, replaced.commands[name]
+                          + replacements.ros_args(name, params_file)))
+        elif name not in replaced.external:
+            argvs.append((name, node_argv(module, name, params_file, extra, params)))
+    return argvs
+
+
 class _ProgressReader(threading.Thread):
     """Reads a child's stdout: keeps the latest RLV_PROGRESS, copies other lines to a log."""
 
@@ -202,6 +222,7 @@ class GraphRun:
         self.procs = []
         self.progress = None
         self.failure = None
+        self.other_failures = []
         self.wall = None
         self._interrupt = None
         self._shm_before = shm_snapshot()
@@ -302,9 +323,9 @@ class GraphRun:
                     self.spec.observer, '--ros-args', '--params-file', params_file]
             self._start('composed', argv, capture_progress=True)
             return
-        for name, module, extra, params in node_specs(self.spec.observer, self.args.mode):
-            self._start(name, node_argv(module, name, params_file, extra, params),
-                        capture_progress=(name == topics.MONITOR))
+        specs = node_specs(self.spec.observer, self.args.mode)
+        for name, argv in graph_argvs(specs, params_file, self.args.replacements):
+            self._start(name, argv, capture_progress=(name == topics.MONITOR))
 
     # -- the run ----------------------------------------------------------------------------
     def _graph(self):
@@ -315,7 +336,7 @@ class GraphRun:
         for proc in self.procs:
             code = proc.poll()
             if code not in (None, 0):
-                self.failure = self._describe_failure(proc, code)
+                self.failure, *self.other_failures = self._describe_failures(proc, code)
                 return
             if code == 0 and proc.name == topics.RECORDER:
                 self.failure = 'the recorder exited before the end of the flight'
@@ -447,6 +468,22 @@ class GraphRun:
             self._last_line, self._last_print = (), time.monotonic()
             print(line, file=sys.stderr, flush=True)
 
+    def _describe_failures(self, first, code):
+        """The first failure, and after a stall the others' too (they name what they miss).
+
+        Every node's stall watchdog fires within about one period of the others, and the
+        node that waits for the missing topic (often not the first to fail) names it.
+        """
+        failed = {first.name: self._describe_failure(first, code)}
+        deadline = time.monotonic() + (STALL_GRACE if code == EXIT_STALLED else 0.0)
+        while time.monotonic() < deadline:
+            time.sleep(0.05)
+            for proc in self.procs:
+                other = proc.poll()
+                if other not in (None, 0) and proc.name not in failed:
+                    failed[proc.name] = self._describe_failure(proc, other)
+        return list(failed.values())
+
     def _describe_failure(self, proc, code):
         how = f'was killed by {signal.Signals(-code).name}' if code < 0 else \
             f'exited with code {code}'
@@ -496,8 +533,10 @@ class GraphRun:
     def published_counts(self):
         """``({topic: published}, [nodes without a report])`` summed over every node."""
         counts, missing = {}, []
+        # A replaced or external node is not ours: it reports no counts (docs/node-contract.md).
         names = ['composed'] if self.args.composed else \
-            [name for name, *_ in node_specs(self.spec.observer, self.args.mode)]
+            [name for name, *_ in node_specs(self.spec.observer, self.args.mode)
+             if name not in self.args.replacements.labels()]
         reports = {}
         for entry in os.listdir(self.counts_dir):
             if entry.endswith('.json'):
@@ -593,6 +632,13 @@ def build_parser():
     parser.add_argument('--codec', choices=('struct', 'rclpy'), default='struct',
                         help='message (de)serialisation in the nodes: raw CDR with struct '
                         '(default) or rclpy message objects (diagnostic)')
+    parser.add_argument('--replace', action='append', default=[], metavar='NODE=COMMAND',
+                        help='start COMMAND (split like a shell) instead of node NODE, with '
+                        '--ros-args --params-file FILE -r __node:=NODE appended '
+                        '(docs/node-contract.md; repeatable)')
+    parser.add_argument('--external', action='append', default=[], metavar='NODE',
+                        help='start nothing for NODE: wait for a node of that name started '
+                        'elsewhere; prints the command line to use (repeatable)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
     return parser
 
@@ -629,6 +675,9 @@ def main(argv=None):
             raise ValueError('--stall-timeout and --startup-timeout must be > 0')
         if args.clock_decimation is not None and args.clock_decimation < 1:
             raise ValueError(f'--clock-decimation must be >= 1, got {args.clock_decimation}')
+        args.replacements = replacements.parse(args.replace, args.external)
+        if args.replacements and args.composed:
+            raise ValueError('--replace / --external need separate processes, not --composed')
     except (ValueError, OSError) as err:
         _error(str(err))
         return EXIT_BAD_INPUT
@@ -670,6 +719,7 @@ def _execute(run, bag_dir):
     params_file = write_params_file(os.path.join(run.run_dir, 'params.yaml'), spec,
                                     graph_params, node_extra)
     code = EXIT_OK
+    _announce(args, params_file)
     interrupted = None
     try:
         if bag_dir:
@@ -695,9 +745,21 @@ def _execute(run, bag_dir):
                        + (f' (and {len(recording["differences"]) - 1} more topics)'
                           if len(recording['differences']) > 1 else ''))
     if run.failure:
+        run.failure = replacements.blame([run.failure, *run.other_failures],
+                                         args.replacements)
         _error(run.failure)
         code = EXIT_RUN_FAILED
     return report(run, rows_path, latency_path, bag_dir, code, recording)
+
+
+def _announce(args, params_file):
+    """Print the ROS domain (and how to start the external nodes) before anything starts."""
+    lines = replacements.external_instructions(args.replacements, params_file, os.environ,
+                                               args.startup_timeout)
+    if lines or not args.quiet:
+        lines.insert(0, ' '.join(replacements.dds_environment(os.environ)))
+    for line in lines:
+        print(f'run_sim: {line}', file=sys.stderr, flush=True)
 
 
 def compare_recording(run, bag_dir):
@@ -716,8 +778,9 @@ def compare_recording(run, bag_dir):
              for name in names}
     differences = [{'topic': name, **row} for name, row in table.items()
                    if row['published'] is not None and row['published'] != row['written']]
+    uncounted = replacements.published_topics(run.args.replacements)
     differences += [{'topic': name, **row} for name, row in table.items()
-                    if row['published'] is None and not missing]
+                    if row['published'] is None and not missing and name not in uncounted]
     if missing and not run.failure:
         run.failure = f'no publish counts from node {", ".join(missing)}'
     return {'complete': not differences and not missing, 'differences': differences,
@@ -786,11 +849,13 @@ def _graph_block(run, bag_dir, steps):
     wall = run.wall
     return {
         'mode': args.mode, 'composed': bool(args.composed),
-        'processes': 1 if args.composed else len(node_specs(spec.observer, args.mode)),
+        'processes': 1 if args.composed else len(node_specs(spec.observer, args.mode))
+        - len(args.replacements.external),
         'recorded_to': bag_dir, 'run_dir': run.run_dir, 'steps': steps,
         'steps_per_s': steps / wall if steps and wall and wall > 0 else None,
         'timing': run.timing(),
         'clock_decimation': clock_decimation(args, bag_dir), 'codec': args.codec,
+        'replaced_nodes': args.replacements.labels(),
     }
 
 
@@ -857,6 +922,7 @@ def print_headline(summary, summary_path, timeseries, bag_dir, run_dir, stream=N
         f"{_axes(summary.get('max_abs_attitude_error_after_convergence_deg'))}",
         f"  convergence time [s]: outer {_fmt_s(conv.get('outer'))}, inner "
         f"{_fmt_s(conv.get('inner'))}",
+        f"  {overshoot_headline(summary)}",
         f"  peak |torque| [N m]: {_axes(summary.get('max_abs_torque_Nm'))}; "
         f"demand/limit {_axes(torque.get('demand_over_limit'), '{:.3g}')}",
         f"  speed: {graph['steps']} steps, flight {_fmt_s(timing['flight_wall_s'])} wall "
