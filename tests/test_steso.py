@@ -2,7 +2,6 @@
 import numpy as np
 import pytest
 from rlv_common.core.params import ParamFileError
-from rlv_observer.core.eso import K_SIGN
 from rlv_observer.core.steso import signed_power, STESO, STESOGains
 from scipy.optimize import brentq
 
@@ -35,9 +34,9 @@ def test_corrections_are_eq_42_with_the_sign_of_the_error():
 def test_printed_signs_diverge_and_fixed_signs_converge():
     """The erratum of eq. (42): with the printed signs the error grows without bound."""
     class PrintedSTESO(STESO):
-        def __init__(self, gains, dim):
-            super().__init__(gains, dim)
-            self.gains_vector[K_SIGN] = -1.0     # the corrections of eq. (42) as printed
+        def corrections(self, error):
+            c1, c2 = super().corrections(error)
+            return -c1, -c2
     level = 0.408
     _, fixed = _run(STESO(GAINS, 1), lambda t: level, lambda t: np.array([level * t]), 3.0)
     with np.errstate(all='ignore'):

@@ -301,13 +301,20 @@ class ClosedLoop:
         series = tsc.TimeSeries(capacity=steps if record else 1)
         marks = sorted({int(round(steps * i / 10)) for i in range(1, 11)} - {0})
         start = time.perf_counter()
-        if profile:
+        if profile or not self._parts_compiled():
             status, message = self._run_stepped(steps, series, record, marks, progress, start)
         else:
             status, message = self._run_compiled(steps, series, record, marks, progress,
                                                  start)
         wall = time.perf_counter() - start
         return RunResult(series, status, message, wall, self.k, dict(self.part_times))
+
+    def _parts_compiled(self):
+        """True when every part runs its compiled step (observers with their own Python
+        corrections are stepped from Python)."""
+        p = self.parts
+        return all(getattr(obs, 'compiled_corrections', False)
+                   for obs in (p.outer_obs, p.inner_obs))
 
     def _run_stepped(self, steps, series, record, marks, progress, start):
         status, message = 'ok', ''

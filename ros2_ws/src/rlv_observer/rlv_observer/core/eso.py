@@ -144,7 +144,20 @@ class ExtendedStateObserver:
         """
         z_measured = as_vector(z_measured, self.dim, 'z_measured')
         model_rate = as_vector(model_rate, self.dim, 'model_rate')
-        return eso_step(self.state, self.gains_vector, z_measured, model_rate, check_dt(dt))
+        dt = check_dt(dt)
+        if self.compiled_corrections:
+            return eso_step(self.state, self.gains_vector, z_measured, model_rate, dt)
+        # A subclass with its own corrections (Python): the same compiled step around them.
+        error = estimation_error(self.state, z_measured)
+        c1, c2 = self.corrections(error)
+        return eso_advance(self.state, error, as_vector(c1, self.dim, 'correction c_1'),
+                           as_vector(c2, self.dim, 'correction c_2'), model_rate, dt)
+
+    @property
+    def compiled_corrections(self):
+        """True when the corrections are :func:`corrections_of` (SESO, STESO): the whole
+        step runs compiled; a subclass overriding :meth:`corrections` runs them in Python."""
+        return type(self).corrections is ExtendedStateObserver.corrections
 
 
 @compiled
@@ -172,21 +185,44 @@ def eso_step(state, gains, z_measured, model_rate, dt):
     """One forward-Euler step k -> k+1 of the ESO; returns the estimate of step k+1.
 
     ``state = [z_hat (n), d_hat (n), E (n), initialised]`` is updated in place:
-    ``E = z_hat - z``, ``z_hat += dt (model_rate + d_hat - c_1(E))``, ``d_hat -= dt c_2(E)``;
-    an observer not yet initialised first takes ``z_hat = z``.
+    ``E = z_hat - z`` (:func:`estimation_error`), the corrections ``c_1(E), c_2(E)``
+    (:func:`corrections_of`), then :func:`eso_advance`.
     """
+    n = z_measured.shape[0]
+    error = estimation_error(state, z_measured)
+    c1 = np.empty(n)
+    c2 = np.empty(n)
+    for i in range(n):
+        c1[i], c2[i] = corrections_of(gains, error[i])
+    return eso_advance(state, error, c1, c2, model_rate, dt)
+
+
+@compiled
+def estimation_error(state, z_measured):
+    """``E = z_hat - z`` of step k; an observer not yet initialised first takes z_hat = z."""
     n = z_measured.shape[0]
     if state[3 * n] == 0.0:
         state[:n] = z_measured
         state[3 * n] = 1.0
+    error = np.empty(n)
+    for i in range(n):
+        error[i] = state[i] - z_measured[i]
+    return error
+
+
+@compiled
+def eso_advance(state, error, c1, c2, model_rate, dt):
+    """Forward Euler of the ESO with the corrections of step k; the estimate of step k+1.
+
+    ``z_hat += dt (model_rate + d_hat - c_1)``, ``d_hat -= dt c_2``, E kept in the state.
+    """
+    n = error.shape[0]
     estimate = np.empty(n)
     for i in range(n):
         z_hat, d_hat = state[i], state[n + i]
-        error = z_hat - z_measured[i]
-        c1, c2 = corrections_of(gains, error)
-        state[i] = z_hat + dt * (model_rate[i] + d_hat - c1)
-        state[n + i] = d_hat - dt * c2
-        state[2 * n + i] = error
+        state[i] = z_hat + dt * (model_rate[i] + d_hat - c1[i])
+        state[n + i] = d_hat - dt * c2[i]
+        state[2 * n + i] = error[i]
         estimate[i] = state[n + i]
     return estimate
 

@@ -74,6 +74,8 @@ def outer_observer_update(obs, attitude, angular_velocity, euler_angles, attitud
         (attitude, 'attitude'), (angular_velocity, 'angular_velocity'),
         (euler_angles, 'euler_angles'), (attitude_command, 'attitude_command'),
         (attitude_command_rate, 'attitude_command_rate'))]
+    if not obs.compiled_corrections:
+        return obs.update(*outer_observer_inputs(*vectors), dt)
     return outer_observer_step(obs.state, obs.gains_vector, *vectors, check_dt(dt))
 
 
@@ -110,6 +112,8 @@ def inner_observer_update(obs, angular_velocity, rate_command, rate_command_rate
         (inertia_diag, 'inertia_diag'))]
     if not (vectors[4] > 0.0).all():
         raise ValueError(f'inertia_diag must be > 0, got {inertia_diag!r}')
+    if not obs.compiled_corrections:
+        return obs.update(*inner_observer_inputs(*vectors), dt)
     return inner_observer_step(obs.state, obs.gains_vector, *vectors, check_dt(dt))
 
 
@@ -126,11 +130,19 @@ def _checked(value, name):
 @compiled
 def outer_observer_step(state, gains, attitude, angular_velocity, euler_angles,
                         attitude_command, attitude_command_rate, dt):
-    """Outer observer step k -> k+1: ``z = wrap(Omega - Omega_d)``, ``R omega - dOmega_d``.
+    """Outer observer step k -> k+1 (SESO eq. 5 or STESO eq. 42, by its gains vector):
+    :func:`outer_observer_inputs`, then ``eso.eso_step``; the Delta f estimate of k+1."""
+    z_measured, model_rate = outer_observer_inputs(attitude, angular_velocity, euler_angles,
+                                                   attitude_command, attitude_command_rate)
+    return eso_step(state, gains, z_measured, model_rate, dt)
 
-    R of eq. (3) from Omega and the Euler yaw psi (``com_model.kinematics_times``); the
-    observer (SESO eq. 5 or STESO eq. 42, by its gains vector) advanced by ``eso_step``.
-    Returns the Delta f estimate of step k+1.
+
+@compiled
+def outer_observer_inputs(attitude, angular_velocity, euler_angles, attitude_command,
+                          attitude_command_rate):
+    """``(z, model_rate)`` of the outer loop: ``wrap(Omega - Omega_d)``, ``R omega - dOmega_d``.
+
+    R of eq. (3) from Omega and the Euler yaw psi (``com_model.kinematics_times``).
     """
     alpha, beta, gamma = attitude[0], attitude[1], attitude[2]
     z_measured = np.empty(3)
@@ -142,17 +154,24 @@ def outer_observer_step(state, gains, attitude, angular_velocity, euler_angles,
     model_rate[0] = r0 - attitude_command_rate[0]
     model_rate[1] = r1 - attitude_command_rate[1]
     model_rate[2] = r2 - attitude_command_rate[2]
-    return eso_step(state, gains, z_measured, model_rate, dt)
+    return z_measured, model_rate
 
 
 @compiled
 def inner_observer_step(state, gains, angular_velocity, rate_command, rate_command_rate,
                         torque, inertia_diag, dt):
-    """Inner observer step k -> k+1: ``z = omega - omega_c`` and the known rate of eq. (15).
+    """Inner observer step k -> k+1 (SESO eq. 15 corrected or STESO):
+    :func:`inner_observer_inputs`, then ``eso.eso_step``; the Delta d estimate of k+1."""
+    z_measured, model_rate = inner_observer_inputs(angular_velocity, rate_command,
+                                                   rate_command_rate, torque, inertia_diag)
+    return eso_step(state, gains, z_measured, model_rate, dt)
 
-    ``model_rate = J0^-1 Phi J0 omega + J0^-1 M - d omega_c/dt``
-    (``com_model.inner_known_rate``); returns the Delta d estimate of step k+1.
-    """
+
+@compiled
+def inner_observer_inputs(angular_velocity, rate_command, rate_command_rate, torque,
+                          inertia_diag):
+    """``(z, model_rate)`` of the inner loop: ``omega - omega_c`` and
+    ``J0^-1 Phi J0 omega + J0^-1 M - d omega_c/dt`` (``com_model.inner_known_rate``)."""
     w0, w1, w2 = angular_velocity[0], angular_velocity[1], angular_velocity[2]
     k0, k1, k2 = inner_known_rate(inertia_diag[0], inertia_diag[1], inertia_diag[2],
                                   w0, w1, w2, torque[0], torque[1], torque[2])
@@ -163,4 +182,4 @@ def inner_observer_step(state, gains, angular_velocity, rate_command, rate_comma
     model_rate[0] = k0 - rate_command_rate[0]
     model_rate[1] = k1 - rate_command_rate[1]
     model_rate[2] = k2 - rate_command_rate[2]
-    return eso_step(state, gains, z_measured, model_rate, dt)
+    return z_measured, model_rate
