@@ -20,3 +20,16 @@ def floats3(value, name, error_type=ValueError):
     if x - x != 0.0 or y - y != 0.0 or z - z != 0.0:
         raise error_type(f'{name} must be finite, got {value!r}')
     return x, y, z
+
+
+def array3(value, name, error_type=ValueError):
+    """``value`` as a float64 array (3,) of finite values (the checks of `floats3`).
+
+    A C-contiguous float64 array of shape (3,) is returned as it is (the compiled steps'
+    argument type); anything else becomes a new array.
+    """
+    values = floats3(value, name, error_type)
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,) \
+            and value.flags.c_contiguous:
+        return value
+    return np.array(values)

@@ -10,13 +10,13 @@ The adapters validate their inputs once (shape 3, finite) and run the compiled l
 (:func:`outer_control`, ``inner_law.inner_law_step``; the reference loop's compiled flight
 calls the same) with R of eq. (3) from ``rlv_common.core.com_model.kinematics_rows``.
 """
-import numpy as np
 from rlv_common.core.angles import wrap_angle, wrap_pi
 from rlv_common.core.com_model import kinematics_rows
 from rlv_common.core.jit import compiled
+from rlv_common.core.vectors import array3
 
 from .inner_law import inner_law_step
-from .inputs import check_dt, ControllerInputError, floats3
+from .inputs import check_dt, ControllerInputError
 from .linear3 import SINGULAR_DET, singular_error
 from .outer_law import outer_law_step
 
@@ -83,13 +83,8 @@ def inner_control_step(ctrl, angular_velocity, rate_command, rate_command_rate,
 
 
 def checked3(value, name):
-    """A float64 array (3,) of finite values (``floats3``'s checks), for the compiled steps."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,) \
-            and value.flags.c_contiguous:
-        if not np.isfinite(value).all():
-            floats3(value, name)
-        return value
-    return np.array(floats3(value, name))
+    """A float64 array (3,) of finite values for the compiled steps (``vectors.array3``)."""
+    return array3(value, name, ControllerInputError)
 
 
 @compiled

@@ -22,8 +22,9 @@ from rlv_common.core.com_model import (
     kinematics_times,
 )
 from rlv_common.core.jit import compiled
+from rlv_common.core.vectors import array3
 
-from .eso import as_vector, check_dt, eso_step, floats3
+from .eso import as_vector, check_dt, eso_step, ObserverInputError
 
 
 def attitude_error(attitude, attitude_command):
@@ -118,13 +119,8 @@ def inner_observer_update(obs, angular_velocity, rate_command, rate_command_rate
 
 
 def _checked(value, name):
-    """A float64 array (3,) of finite values (``floats3``'s checks), for the compiled steps."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (3,) \
-            and value.flags.c_contiguous:
-        if not np.isfinite(value).all():
-            floats3(value, name)
-        return value
-    return np.array(floats3(value, name))
+    """A float64 array (3,) of finite values for the compiled steps (``vectors.array3``)."""
+    return array3(value, name, ObserverInputError)
 
 
 @compiled
