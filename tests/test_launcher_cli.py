@@ -14,10 +14,8 @@ import subprocess
 import sys
 
 import pytest
+from ros_helpers import assert_no_processes_with, installed_param_file, node_argv, ProcessGroup
 import yaml
-
-from ros_helpers import assert_no_processes_with, installed_param_file, node_argv
-from ros_helpers import ProcessGroup
 
 LAUNCHER = [sys.executable, '-m', 'rlv_bringup.launcher']
 
