@@ -31,6 +31,7 @@ over); ``untrimmed``: ``Cm``; ``none``: 0.
 """
 import bisect
 import csv
+import functools
 import math
 import os
 
@@ -95,6 +96,9 @@ def bilinear(values, i, fa, j, fm):
 def load_coefficient_tables(path, names):
     """Read a long-format CSV (coefficient, alpha_deg, mach, value) into tables.
 
+    The tables are immutable and kept per process, keyed by the file's path, modification
+    time and size: a Monte Carlo campaign reads the same file once, not once per flight.
+
     Raises
     ------
     VehicleFileError
@@ -102,6 +106,13 @@ def load_coefficient_tables(path, names):
     """
     if not os.path.isfile(path):
         raise VehicleFileError(f'aerodynamic table not found: {path}')
+    info = os.stat(path)
+    return dict(_read_coefficient_tables(os.path.abspath(path), info.st_mtime_ns, info.st_size,
+                                         tuple(names)))
+
+
+@functools.lru_cache(maxsize=8)
+def _read_coefficient_tables(path, _mtime_ns, _size, names):
     points = {}
     with open(path, encoding='utf-8') as stream:
         reader = csv.DictReader(line for line in stream if not line.startswith('#'))
@@ -146,6 +157,12 @@ def merged_node_table(tables, extra_mach=()):
         ``(alpha_grid, mach_grid, nodes)`` with ``nodes[i][j]`` the tuple of the tables'
         values at ``(alpha_grid[i], mach_grid[j])``.
     """
+    return _merged_nodes(tuple(tables), tuple(extra_mach))
+
+
+@functools.lru_cache(maxsize=8)
+def _merged_nodes(tables, extra_mach):
+    # Keyed by the (immutable, cached) table objects themselves and the extra nodes.
     alpha_grid = tuple(sorted({a for t in tables for a in t.alpha_deg}))
     mach_grid = tuple(sorted({m for t in tables for m in t.mach} | set(extra_mach)))
     nodes = tuple(tuple(tuple(t.value(a, m) for t in tables) for m in mach_grid)

@@ -5,6 +5,7 @@ with their own file of the same keys (docs/plant.md sec. 5). Every missing or in
 raises ``VehicleFileError`` naming the file and the key.
 """
 import dataclasses
+import functools
 from importlib import resources
 import math
 import os
@@ -140,6 +141,14 @@ def load_vehicle(path=None):
     path = os.path.abspath(path or default_vehicle_path())
     if not os.path.isfile(path):
         raise VehicleFileError(f'vehicle file not found: {path}')
+    info = os.stat(path)
+    return _read_vehicle(path, info.st_mtime_ns, info.st_size)
+
+
+@functools.lru_cache(maxsize=8)
+def _read_vehicle(path, _mtime_ns, _size):
+    # Per process, keyed by path, modification time and size: a campaign parses the file
+    # once, not once per flight (VehicleData is frozen; callers derive with replace()).
     try:
         with open(path, encoding='utf-8') as stream:
             doc = yaml.safe_load(stream)
