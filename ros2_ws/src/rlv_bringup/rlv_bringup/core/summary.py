@@ -80,24 +80,37 @@ def _per_axis(values, names):
     return {name: _float_or_none(value) for name, value in zip(names, values)}
 
 
-def _nanmax_abs(array):
-    """Column-wise max |x| ignoring NaN; NaN where a column has no finite value."""
-    if array.shape[0] == 0:
-        return np.full(array.shape[1], np.nan)
-    finite = np.where(np.isfinite(array), np.abs(array), -np.inf)
-    peak = finite.max(axis=0)
+def _abs_finite(array):
+    """|x| where x is finite, -inf elsewhere: computed once per array, then reduced per mask."""
+    return np.where(np.isfinite(array), np.abs(array), -np.inf)
+
+
+def _peak_of_abs(magnitude):
+    """Column-wise max of an `_abs_finite` array; NaN where a column has no finite value."""
+    if magnitude.shape[0] == 0:
+        return np.full(magnitude.shape[1], np.nan)
+    peak = magnitude.max(axis=0)
     return np.where(np.isneginf(peak), np.nan, peak)
 
 
-def _signed_peak(array):
-    """Column-wise value with the largest magnitude, keeping its sign (NaN-aware)."""
+def _nanmax_abs(array):
+    """Column-wise max |x| ignoring NaN; NaN where a column has no finite value."""
+    return _peak_of_abs(_abs_finite(array))
+
+
+def _signed_peak(array, magnitude=None):
+    """Column-wise value with the largest magnitude, keeping its sign (NaN-aware).
+
+    ``magnitude`` is `_abs_finite` of ``array`` when the caller has it already.
+    """
     peaks = np.full(array.shape[1], np.nan)
-    for j in range(array.shape[1]):
-        column = array[:, j]
-        finite = np.isfinite(column)
-        if finite.any():
-            index = np.argmax(np.where(finite, np.abs(column), -np.inf))
-            peaks[j] = column[index]
+    if array.shape[0] == 0:
+        return peaks
+    magnitude = _abs_finite(array) if magnitude is None else magnitude
+    index = magnitude.argmax(axis=0)
+    found = ~np.isneginf(magnitude.max(axis=0))
+    columns = np.arange(array.shape[1])
+    peaks[found] = array[index[found], columns[found]]
     return peaks
 
 
@@ -190,13 +203,16 @@ def _convergence_block(t, error, band, unit):
 
 def _error_stats(error):
     finite_rows = np.all(np.isfinite(error), axis=1)
-    error = error[finite_rows]
+    # The same C-ordered rows either way, so the sums below add in the same order.
+    if not (error.flags.c_contiguous and finite_rows.all()):
+        error = error[finite_rows]
     if error.shape[0] == 0:
         return {'rms': None, 'max': None, 'per_axis_rms': None, 'per_axis_max': None}
-    per_axis_rms = np.sqrt(np.mean(error ** 2, axis=0))
+    squared = error ** 2
+    per_axis_rms = np.sqrt(np.mean(squared, axis=0))
     per_axis_max = np.max(np.abs(error), axis=0)
     return {
-        'rms': _float_or_none(np.sqrt(np.mean(error ** 2))),
+        'rms': _float_or_none(np.sqrt(np.mean(squared))),
         'max': _float_or_none(per_axis_max.max()),
         'per_axis_rms': _per_axis(per_axis_rms, AXES_XYZ),
         'per_axis_max': _per_axis(per_axis_max, AXES_XYZ),
@@ -380,24 +396,25 @@ def peak_origin(t_peak, transient_end_s, windows):
     return next(origin for origin, mask in masks.items() if mask[0])
 
 
-def _peak_times(t, array):
-    """Per column the time of the max |x| (the first one; NaN-aware); None without a value."""
-    times = []
-    for j in range(array.shape[1]):
-        column = np.abs(array[:, j])
-        finite = np.isfinite(column)
-        times.append(float(t[np.argmax(np.where(finite, column, -np.inf))])
-                     if finite.any() else None)
-    return times
+def _masked_peaks(t, magnitude, mask):
+    """Per column max |x| over the rows of ``mask`` (NaN without a finite value) and the time
+    of its first occurrence (None without one); ``magnitude`` is `_abs_finite` of the data."""
+    if not mask.any():
+        return np.full(magnitude.shape[1], np.nan), [None] * magnitude.shape[1]
+    rows = magnitude[mask]
+    times_masked = t[mask]
+    peak = rows.max(axis=0)
+    index = rows.argmax(axis=0)
+    found = ~np.isneginf(peak)
+    times = [float(times_masked[k]) if ok else None for k, ok in zip(index, found)]
+    return np.where(found, peak, np.nan), times
 
 
-def _timed_peaks(t, array, mask, transient_end_s, windows, names):
+def _timed_peaks(t, magnitude, mask, transient_end_s, windows, names):
     """``{'t_s': {axis: ..}, 'origin': {axis: ..}}``: the time of the per-axis max |x| over
-    the rows of ``mask`` and its `peak_origin` (the maximum itself is reported elsewhere)."""
-    if mask.any():
-        times = _peak_times(t[mask], array[mask])
-    else:
-        times = [None] * len(names)
+    the rows of ``mask`` and its `peak_origin` (the maximum itself is reported elsewhere);
+    ``magnitude`` is `_abs_finite` of the data."""
+    _, times = _masked_peaks(t, magnitude, mask)
     return {'t_s': dict(zip(names, times)),
             'origin': {name: peak_origin(when, transient_end_s, windows)
                        for name, when in zip(names, times)}}
@@ -421,14 +438,11 @@ def origin_masks(t, transient_end_s, windows):
             ORIGIN_CRUISE: ~transient & ~manoeuvre}
 
 
-def _masked_maxima(t, array, mask, scale, names):
+def _masked_maxima(t, magnitude, mask, scale, names):
     """``{'max': {axis: ..}, 't_s': {axis: ..}}``: per axis max |x| * scale over the rows of
-    ``mask`` and its time (None without a row)."""
-    if mask.any():
-        peaks, times = _nanmax_abs(array[mask]) * scale, _peak_times(t[mask], array[mask])
-    else:
-        peaks, times = np.full(len(names), np.nan), [None] * len(names)
-    return {'max': _per_axis(peaks, names), 't_s': dict(zip(names, times))}
+    ``mask`` and its time (None without a row); ``magnitude`` is `_abs_finite` of the data."""
+    peaks, times = _masked_peaks(t, magnitude, mask)
+    return {'max': _per_axis(peaks * scale, names), 't_s': dict(zip(names, times))}
 
 
 def _peaks_by_origin(t, array, scale, transient_end_s, windows, names):
@@ -446,7 +460,10 @@ def _peaks_per_window(t, array, scale, transient_end_s, windows, names):
 
 
 def _peak_origin_block(t, attitude_error, torque, outer_end_s, torque_end_s, windows):
-    """Times and origins of the Table 4 maxima and the peak torques (docs/summary-schema.md)."""
+    """Times and origins of the Table 4 maxima and the peak torques (docs/summary-schema.md).
+
+    ``attitude_error`` and ``torque`` are given as `_abs_finite` magnitudes.
+    """
     everywhere = np.ones(len(t), dtype=bool)
 
     def after(start_s):
@@ -475,8 +492,7 @@ def _peak_origin_block(t, attitude_error, torque, outer_end_s, torque_end_s, win
     }
 
 
-def _torque_block(series, t, torque_limit, dt, transient_end_s):
-    torque = series.columns_array(tsc.TORQUE_COLUMNS)
+def _torque_block(series, t, torque, torque_limit, dt, transient_end_s):
     limit = _limit_vector(torque_limit)
     peak_after, step_after = _after_transient_torque(torque, t, transient_end_s)
     block = {
@@ -577,8 +593,13 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
     rates = timeseries.columns_array(tsc.RATE_COLUMNS)
     rate_error = rates - timeseries.columns_array(tsc.RATE_COMMAND_COLUMNS)
     torque = timeseries.columns_array(tsc.TORQUE_COLUMNS)
+    # |x| (finite samples) of each array once: every maximum and its time reduce these.
+    attitude_magnitude = _abs_finite(attitude_error)
+    rate_magnitude = _abs_finite(rates)
+    torque_magnitude = _abs_finite(torque)
 
-    outer = _convergence_block(t, attitude_error * deg, OUTER_BAND_DEG, 'deg')
+    attitude_error_deg = attitude_error * deg
+    outer = _convergence_block(t, attitude_error_deg, OUTER_BAND_DEG, 'deg')
     inner = _convergence_block(t, rate_error * deg, INNER_BAND_DEG_S, 'deg_s')
     after = outer['converged_s']
     torque_end = transient_end(outer, inner)
@@ -593,21 +614,22 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
         'steps': steps,
         'wall_time_s': wall,
         'real_time_factor': duration / wall if wall > 0.0 else None,
-        'max_abs_attitude_error_deg': _per_axis(_nanmax_abs(attitude_error) * deg,
+        'max_abs_attitude_error_deg': _per_axis(_peak_of_abs(attitude_magnitude) * deg,
                                                 AXES_ATTITUDE),
         'max_abs_attitude_error_after_convergence_deg': (
-            _per_axis(_nanmax_abs(attitude_error[after_mask]) * deg, AXES_ATTITUDE)
+            _per_axis(_peak_of_abs(attitude_magnitude[after_mask]) * deg, AXES_ATTITUDE)
             if after_mask.any() else {name: None for name in AXES_ATTITUDE}),
         'convergence_time_s': {'outer': outer['converged_s'], 'inner': inner['converged_s']},
         'convergence': {'outer': outer, 'inner': inner},
-        'max_abs_rate_deg_s': _per_axis(_nanmax_abs(rates) * deg, AXES_RATE),
-        'peak_rate_deg_s': _per_axis(_signed_peak(rates) * deg, AXES_RATE),
+        'max_abs_rate_deg_s': _per_axis(_peak_of_abs(rate_magnitude) * deg, AXES_RATE),
+        'peak_rate_deg_s': _per_axis(_signed_peak(rates, rate_magnitude) * deg, AXES_RATE),
         'max_abs_rate_error_deg_s': _per_axis(_nanmax_abs(rate_error) * deg, AXES_RATE),
-        'max_abs_torque_Nm': _per_axis(_nanmax_abs(torque), AXES_XYZ),
-        'torque': _torque_block(timeseries, t, scenario.get('torque_limit_Nm'), dt,
+        'max_abs_torque_Nm': _per_axis(_peak_of_abs(torque_magnitude), AXES_XYZ),
+        'torque': _torque_block(timeseries, t, torque, scenario.get('torque_limit_Nm'), dt,
                                 torque_end),
-        'attitude_overshoot': _overshoot_block(t, attitude_error * deg),
-        'peak_origin': _peak_origin_block(t, attitude_error, torque, after, torque_end,
+        'attitude_overshoot': _overshoot_block(t, attitude_error_deg),
+        'peak_origin': _peak_origin_block(t, attitude_magnitude, torque_magnitude, after,
+                                          torque_end,
                                           manoeuvre_windows(t, command)),
         'observer_estimation_error': {
             'outer': _observer_error(timeseries, tsc.OUTER_ESTIMATE_COLUMNS,
