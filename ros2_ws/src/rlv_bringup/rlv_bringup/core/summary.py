@@ -81,15 +81,18 @@ def _per_axis(values, names):
 
 
 def _abs_finite(array):
-    """|x| where x is finite, -inf elsewhere: computed once per array, then reduced per mask."""
-    return np.where(np.isfinite(array), np.abs(array), -np.inf)
+    """|x| where x is finite, -inf elsewhere, one contiguous row per column of ``array``
+    (shape (columns, n)): computed once per array, then reduced per mask along its rows
+    (a maximum does not depend on the order it is taken in)."""
+    by_axis = np.ascontiguousarray(array.T)
+    return np.where(np.isfinite(by_axis), np.abs(by_axis), -np.inf)
 
 
 def _peak_of_abs(magnitude):
-    """Column-wise max of an `_abs_finite` array; NaN where a column has no finite value."""
-    if magnitude.shape[0] == 0:
-        return np.full(magnitude.shape[1], np.nan)
-    peak = magnitude.max(axis=0)
+    """Per column max of an `_abs_finite` array; NaN where a column has no finite value."""
+    if magnitude.shape[1] == 0:
+        return np.full(magnitude.shape[0], np.nan)
+    peak = magnitude.max(axis=1)
     return np.where(np.isneginf(peak), np.nan, peak)
 
 
@@ -107,8 +110,8 @@ def _signed_peak(array, magnitude=None):
     if array.shape[0] == 0:
         return peaks
     magnitude = _abs_finite(array) if magnitude is None else magnitude
-    index = magnitude.argmax(axis=0)
-    found = ~np.isneginf(magnitude.max(axis=0))
+    index = magnitude.argmax(axis=1)
+    found = ~np.isneginf(magnitude.max(axis=1))
     columns = np.arange(array.shape[1])
     peaks[found] = array[index[found], columns[found]]
     return peaks
@@ -210,7 +213,7 @@ def _error_stats(error):
         return {'rms': None, 'max': None, 'per_axis_rms': None, 'per_axis_max': None}
     squared = error ** 2
     per_axis_rms = np.sqrt(np.mean(squared, axis=0))
-    per_axis_max = np.max(np.abs(error), axis=0)
+    per_axis_max = np.abs(np.ascontiguousarray(error.T)).max(axis=1)
     return {
         'rms': _float_or_none(np.sqrt(np.mean(squared))),
         'max': _float_or_none(per_axis_max.max()),
@@ -400,11 +403,14 @@ def _masked_peaks(t, magnitude, mask):
     """Per column max |x| over the rows of ``mask`` (NaN without a finite value) and the time
     of its first occurrence (None without one); ``magnitude`` is `_abs_finite` of the data."""
     if not mask.any():
-        return np.full(magnitude.shape[1], np.nan), [None] * magnitude.shape[1]
-    rows = magnitude[mask]
-    times_masked = t[mask]
-    peak = rows.max(axis=0)
-    index = rows.argmax(axis=0)
+        return np.full(magnitude.shape[0], np.nan), [None] * magnitude.shape[0]
+    starts, ends = _true_runs(mask)
+    if len(starts) == 1:       # one stretch (a suffix, a window): a view, no copy
+        rows, times_masked = magnitude[:, starts[0]:ends[0] + 1], t[starts[0]:ends[0] + 1]
+    else:
+        rows, times_masked = magnitude[:, mask], t[mask]
+    peak = rows.max(axis=1)
+    index = rows.argmax(axis=1)
     found = ~np.isneginf(peak)
     times = [float(times_masked[k]) if ok else None for k, ok in zip(index, found)]
     return np.where(found, peak, np.nan), times
@@ -617,7 +623,7 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
         'max_abs_attitude_error_deg': _per_axis(_peak_of_abs(attitude_magnitude) * deg,
                                                 AXES_ATTITUDE),
         'max_abs_attitude_error_after_convergence_deg': (
-            _per_axis(_peak_of_abs(attitude_magnitude[after_mask]) * deg, AXES_ATTITUDE)
+            _per_axis(_peak_of_abs(attitude_magnitude[:, after_mask]) * deg, AXES_ATTITUDE)
             if after_mask.any() else {name: None for name in AXES_ATTITUDE}),
         'convergence_time_s': {'outer': outer['converged_s'], 'inner': inner['converged_s']},
         'convergence': {'outer': outer, 'inner': inner},

@@ -174,7 +174,8 @@ class TimeSeries:
         missing = [name for name in names if name not in self._index]
         if missing:
             raise TimeSeriesError(f'time series has no column(s) {missing}')
-        return self._data[:self._rows, [self._index[name] for name in names]].copy()
+        # np.take gathers into a new C-ordered array (fancy indexing + copy does it twice).
+        return np.take(self._data[:self._rows], [self._index[name] for name in names], axis=1)
 
     def has_data(self, name):
         """True when the column exists and holds at least one non-NaN value."""
