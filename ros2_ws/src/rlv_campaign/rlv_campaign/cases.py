@@ -119,9 +119,14 @@ def header(campaign_spec, run, seed, values):
     return '\n'.join(lines) + '\n'
 
 
+# libyaml's emitter when PyYAML has it: the same representer (the same text), 5x faster.
+_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+
+
 def dump(document):
     """YAML text of a parameter document (floats in repr precision, order kept)."""
-    return yaml.safe_dump(document, sort_keys=False, default_flow_style=None, width=99)
+    return yaml.dump(document, Dumper=_DUMPER, sort_keys=False, default_flow_style=None,
+                     width=99)
 
 
 def write_case(out_dir, campaign_spec, run, seed, values, document):

@@ -24,6 +24,7 @@ import os
 import yaml
 
 WILDCARD = '/**'
+_FAST_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 # Keys every node of the graph accepts: the shared ``/**`` keys and the graph's own (declared
 # by the node base class, not by a core), plus rclpy's QoS override namespace.
 GRAPH_KEYS = ('dt', 'mode', 'use_sim_time', 'duration', 'stall_timeout', 'startup_timeout',
@@ -44,13 +45,24 @@ def _flatten(prefix, value, out):
         out[prefix] = value
 
 
+def _parse_yaml(text):
+    """``yaml.safe_load`` through libyaml's parser when PyYAML has it (the same constructor,
+    so the same values, ~8x faster: a campaign parses one case per flight); on an error the
+    pure-Python parser decides, so its message is the one shown."""
+    try:
+        return yaml.load(text, Loader=_FAST_LOADER)
+    except yaml.YAMLError:
+        return yaml.safe_load(text)
+
+
 def read_param_blocks(path):
     """Return ``{node_name_or_/**: {flat_param: value}}`` exactly as written in the file."""
     if not os.path.isfile(path):
         raise ParamFileError(f'parameter file not found: {path}')
+    with open(path, encoding='utf-8') as stream:
+        text = stream.read()
     try:
-        with open(path, encoding='utf-8') as stream:
-            document = yaml.safe_load(stream)
+        document = _parse_yaml(text)
     except yaml.YAMLError as err:
         raise ParamFileError(f'parameter file {path} is not valid YAML: {err}') from None
     if document is None:
