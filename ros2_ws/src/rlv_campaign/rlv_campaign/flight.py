@@ -118,11 +118,11 @@ def bin_count(duration, dt, step):
 
 
 def _bin_max(values, per_bin):
-    rows = values.shape[0]
+    rows, columns = values.shape
     bins = math.ceil(rows / per_bin) if rows else 0
-    padded = np.full((bins * per_bin, values.shape[1]), np.nan)
-    padded[:rows] = values
-    blocks = padded.reshape(bins, per_bin, values.shape[1])
-    with np.errstate(all='ignore'):
-        finite = np.where(np.isfinite(blocks), blocks, -np.inf).max(axis=1)
-    return np.where(np.isneginf(finite), np.nan, finite)
+    # One contiguous row per column, non-finite samples (and the padding) as -inf.
+    padded = np.full((columns, bins * per_bin), -np.inf)
+    by_column = values.T
+    padded[:, :rows] = np.where(np.isfinite(by_column), by_column, -np.inf)
+    peak = padded.reshape(columns, bins, per_bin).max(axis=2).T
+    return np.where(np.isneginf(peak), np.nan, peak)
