@@ -399,16 +399,21 @@ def peak_origin(t_peak, transient_end_s, windows):
     return next(origin for origin, mask in masks.items() if mask[0])
 
 
+def _select(array, mask):
+    """The samples of ``mask`` along the last axis of ``array``: a view when they are one
+    stretch (a suffix, a window), else a compressed copy."""
+    index = np.flatnonzero(mask)
+    if index.size and index[-1] - index[0] + 1 == index.size:
+        return array[..., index[0]:index[-1] + 1]
+    return np.compress(mask, array, axis=-1)
+
+
 def _masked_peaks(t, magnitude, mask):
     """Per column max |x| over the rows of ``mask`` (NaN without a finite value) and the time
     of its first occurrence (None without one); ``magnitude`` is `_abs_finite` of the data."""
     if not mask.any():
         return np.full(magnitude.shape[0], np.nan), [None] * magnitude.shape[0]
-    starts, ends = _true_runs(mask)
-    if len(starts) == 1:       # one stretch (a suffix, a window): a view, no copy
-        rows, times_masked = magnitude[:, starts[0]:ends[0] + 1], t[starts[0]:ends[0] + 1]
-    else:
-        rows, times_masked = magnitude[:, mask], t[mask]
+    rows, times_masked = _select(magnitude, mask), _select(t, mask)
     peak = rows.max(axis=1)
     index = rows.argmax(axis=1)
     found = ~np.isneginf(peak)
@@ -623,7 +628,7 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
         'max_abs_attitude_error_deg': _per_axis(_peak_of_abs(attitude_magnitude) * deg,
                                                 AXES_ATTITUDE),
         'max_abs_attitude_error_after_convergence_deg': (
-            _per_axis(_peak_of_abs(attitude_magnitude[:, after_mask]) * deg, AXES_ATTITUDE)
+            _per_axis(_peak_of_abs(_select(attitude_magnitude, after_mask)) * deg, AXES_ATTITUDE)
             if after_mask.any() else {name: None for name in AXES_ATTITUDE}),
         'convergence_time_s': {'outer': outer['converged_s'], 'inner': inner['converged_s']},
         'convergence': {'outer': outer, 'inner': inner},
