@@ -55,12 +55,14 @@ import time
 
 import numpy as np
 from rlv_common import topics
+from rlv_common.core.params import WILDCARD
 from rlv_common.node_main import EXIT_STALLED, PUBLISH_COUNTS_ENV
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
 import yaml
 
 from rlv_bringup import replacements
-from rlv_bringup.core import scenarios, timeseries
+from rlv_bringup.core import closed_loop, scenarios, timeseries
+from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core.summary import overshoot_headline
 
 EXIT_OK = 0
@@ -134,7 +136,6 @@ def write_params_file(path, spec, graph_params, node_extra):
     timeouts); each node's block is its block of the resolved scenario (with the law set
     by ``--controller``), exactly what the reference loop receives.
     """
-    from rlv_common.core.params import WILDCARD
     shared = dict(spec.params.get(WILDCARD, {}))
     shared.update(graph_params)
     document = {WILDCARD: {'ros__parameters': _unflatten(shared)}}
@@ -567,9 +568,8 @@ def default_run_dir():
 
 def load_rows(path):
     """The monitor's rows as a `TimeSeries` (STANDARD_COLUMNS)."""
-    from rlv_bringup.core import timeseries as tsc
     rows = np.load(path)
-    series = tsc.TimeSeries(capacity=max(len(rows), 1))
+    series = timeseries.TimeSeries(capacity=max(len(rows), 1))
     for row in rows:
         series.append_array(row)
     return series
@@ -583,7 +583,6 @@ def check_divergence(series, skip_incomplete=False):
     same way. ``skip_incomplete`` (real time): rows with a missing message (NaN in the
     checked columns) are not judged, they are counted by the caller.
     """
-    from rlv_bringup.core import closed_loop
     data = series.to_array()
     for index, row in enumerate(data):
         if skip_incomplete and np.isnan(row[:CHECKED_COLUMNS]).any():
@@ -805,7 +804,6 @@ def _sim_time_reached(run):
 
 def report_interrupted(run, rows_path, bag_dir, err):
     """Summary (status ``interrupted``, the time reached) and a note in the bag's stats."""
-    from rlv_bringup.core import summary as summary_mod
     args, spec = run.args, run.spec
     reached = _sim_time_reached(run)
     message = (f'interrupted by {err} at t = {reached:.2f} s of {spec.duration_s:g} s')
@@ -867,7 +865,6 @@ def _graph_block(run, bag_dir, steps):
 
 def report(run, rows_path, latency_path, bag_dir, code, recording=None):
     """Write the summary (and CSV) from the monitor's rows; returns the exit status."""
-    from rlv_bringup.core import summary as summary_mod
     args, spec = run.args, run.spec
     if not os.path.exists(rows_path):
         _error('the monitor wrote no rows; no summary')
@@ -957,9 +954,8 @@ def _fmt_s(value):
 
 
 def _truncate(series, rows):
-    from rlv_bringup.core import timeseries as tsc
     data = series.to_array()[:rows]
-    out = tsc.TimeSeries(series.columns, capacity=max(rows, 1))
+    out = timeseries.TimeSeries(series.columns, capacity=max(rows, 1))
     for row in data:
         out.append_array(row)
     return out
