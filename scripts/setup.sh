@@ -43,6 +43,11 @@ for p in "${pkgs[@]}"; do
     stale+=("$p")
   fi
 done
+# The compiled sources (the decorator and every module that uses it) name the numba cache.
+jit_hash=$({ echo ros2_ws/src/rlv_common/rlv_common/core/jit.py; \
+  grep -rl --include='*.py' "core.jit import compiled" ros2_ws/src; } | sort | xargs sha256sum \
+  | sha256sum | cut -c1-16)
+jit_dir="$RLV_VENV/numba-cache-$jit_hash"
 # Foxglove's MCAP reader stack (npm, pinned by tools/foxglove/package-lock.json): the tests
 # decode recorded bags with it. RLV_NO_NODE=1 skips it (those tests then fail, saying why).
 foxglove_dir=tools/foxglove
@@ -53,7 +58,8 @@ npm_fresh() {
     && [ "$(cat "$stamp_dir/npm-foxglove")" = "$npm_hash" ]
 }
 if [ -f "$stamp_dir/requirements" ] && [ "$(cat "$stamp_dir/requirements")" = "$req_hash" ] \
-   && [ ${#stale[@]} -eq 0 ] && npm_fresh; then
+   && [ ${#stale[@]} -eq 0 ] && npm_fresh && [ -f "$RLV_VENV/numba-cache/.warm" ] \
+   && [ "$(readlink "$RLV_VENV/numba-cache")" = "$jit_dir" ]; then
   [ "$quiet_if_fresh" = 1 ] || echo "setup: .venv is up to date ($RLV_VENV)"
   exit 0
 fi
@@ -89,6 +95,20 @@ if ! npm_fresh; then
 fi
 AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" -c "import rclpy, rlv_common, rlv_dynamics, rlv_guidance, rlv_observer, rlv_controller, rlv_bringup, rlv_recorder, rlv_analysis, rlv_campaign" \
   || { echo "setup: the installed packages do not import" >&2; exit 1; }
+# Compile the per-step functions once per version of the compiled sources: the machine code
+# goes to a cache directory named after their hash (numba keys a cached function on its own
+# file only, not on the compiled functions it calls), and .venv/numba-cache (NUMBA_CACHE_DIR,
+# scripts/env.sh) points at it once it is complete; running processes never see a cache
+# being emptied.
+if [ ! -f "$RLV_VENV/numba-cache/.warm" ] || [ "$(readlink "$RLV_VENV/numba-cache")" != "$jit_dir" ]; then
+  mkdir -p "$jit_dir"
+  NUMBA_CACHE_DIR="$jit_dir" AMENT_PREFIX_PATH="$RLV_VENV" "$RLV_VENV/bin/python" \
+    -m rlv_bringup.warmup || { echo "setup: compiling the flight software failed" >&2; exit 1; }
+  touch "$jit_dir/.warm"
+  [ -L "$RLV_VENV/numba-cache" ] || rm -rf "$RLV_VENV/numba-cache"
+  rm -rf "$RLV_VENV/numba-cache.tmp" && ln -s "$jit_dir" "$RLV_VENV/numba-cache.tmp" \
+    && mv -T "$RLV_VENV/numba-cache.tmp" "$RLV_VENV/numba-cache"
+fi
 # Stamp the hashes taken BEFORE the install: a file edited meanwhile makes the next run reinstall.
 for p in "${stale[@]}"; do echo "${new_hash[$(basename "$p")]}" > "$stamp_dir/pkg-$(basename "$p")"; done
 echo "setup: done in $(( $(date +%s) - start )) s; venv size $(du -sh "$RLV_VENV" | cut -f1)"

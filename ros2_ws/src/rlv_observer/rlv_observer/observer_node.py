@@ -19,6 +19,7 @@ import sys
 
 from geometry_msgs.msg import Vector3Stamped
 from rlv_common import topics
+from rlv_common.core.jit import warm_up
 from rlv_common.node_main import main as node_main
 from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
@@ -28,6 +29,7 @@ from rlv_observer.core.factory import inertia_from_params, make_observer, OBSERV
 from rlv_observer.core.parameters import INNER_OBSERVER_DEFAULTS, OUTER_OBSERVER_DEFAULTS
 
 LOOPS = ('outer', 'inner')
+ZERO3 = (0.0, 0.0, 0.0)
 
 
 class OuterLoopInputs:
@@ -101,6 +103,8 @@ class ObserverNode(ReactiveNode):
                                    f'{kind} observer')
         self.inputs = LOOP_INPUTS[self.loop](self, flat)
         self._publish = self.vector_publisher(self.inputs.estimate_topic)
+        warm_up(self.inputs.update, self.observer,
+                (ZERO3,) * len(self.inputs.input_topics), self.dt)
         self.setup_inputs([(name, Vector3Stamped) for name in self.inputs.input_topics],
                           trigger=self.inputs.trigger)
 
