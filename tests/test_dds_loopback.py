@@ -27,6 +27,7 @@ import sys
 import time
 
 import pytest
+import rclpy
 
 pytestmark = [pytest.mark.integration]
 
@@ -208,7 +209,6 @@ def test_every_socket_of_a_recorded_flight_is_on_loopback(tmp_path, ros_domain_i
 
 
 def test_sockets_of_an_in_process_node_are_on_loopback(ros_domain_id):
-    import rclpy
     context = rclpy.Context()
     rclpy.init(context=context)
     try:

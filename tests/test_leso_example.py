@@ -17,7 +17,14 @@ import sys
 
 import numpy as np
 import pytest
+from rlv_analysis.bag_timeseries import read_vectors
 from rlv_common.core import com_model
+from rlv_common.core.params import load_param_file
+from rlv_observer.core import loops
+from rlv_observer.core.eso import ExtendedStateObserver
+from rlv_observer.core.seso import SESO, SESOGains
+from rlv_recorder.core.bag_reader import BagReader
+from ros_helpers import assert_no_processes_with
 
 EXAMPLE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                        'examples', 'leso_observer.py')
@@ -205,7 +212,6 @@ OBSERVER_INPUTS = {
 
 def recompute(observer, loop, inputs, steps, dt, inertia):
     """Estimates of steps 1..steps from the recorded inputs of steps 0..steps-1 (project code)."""
-    from rlv_observer.core import loops
     estimates = []
     for k in range(steps):
         values = [inputs[topic][k] for topic in OBSERVER_INPUTS[loop]]
@@ -218,7 +224,6 @@ def recompute(observer, loop, inputs, steps, dt, inertia):
 
 def project_leso(bandwidth):
     """The LESO built on the project's observer base: E-linear corrections (Gao 2003)."""
-    from rlv_observer.core.eso import ExtendedStateObserver
 
     class ProjectLESO(ExtendedStateObserver):
         def corrections(self, error):
@@ -233,11 +238,6 @@ def test_graph_flies_with_the_example_in_place_of_both_observers(tmp_path, ros_d
     recorded estimates are the LESO's: equal to a LESO recomputed offline with the project's
     observer base and loop adapters from the recorded inputs, and unlike the SESO's on them.
     """
-    from rlv_analysis.bag_timeseries import read_vectors
-    from rlv_common.core.params import load_param_file
-    from rlv_observer.core.seso import SESO, SESOGains
-    from rlv_recorder.core.bag_reader import BagReader
-    from ros_helpers import assert_no_processes_with
 
     run_dir = tmp_path / 'run'
     command = 'python examples/leso_observer.py'
@@ -282,9 +282,6 @@ def test_graph_flies_with_the_example_in_place_of_both_observers(tmp_path, ros_d
 def test_graph_flies_in_real_time_with_the_example(tmp_path, ros_domain_id, repo_root):
     """The same file serves the real-time mode: the flight completes and the recorded
     estimates are the example's (one per stamp, increasing, on the step grid, finite)."""
-    from rlv_analysis.bag_timeseries import read_vectors
-    from rlv_common.core.params import load_param_file
-    from rlv_recorder.core.bag_reader import BagReader
 
     run_dir = tmp_path / 'run'
     command = 'python examples/leso_observer.py'

@@ -12,6 +12,9 @@ import sys
 
 import numpy as np
 import pytest
+from rlv_analysis.bag_timeseries import read_vectors
+from rlv_common.core.params import load_param_file
+from rlv_recorder.core.bag_reader import BagReader
 import test_leso_example as leso_test
 
 COMPARE = 'rlv_analysis.compare_observers'
@@ -33,9 +36,6 @@ def _compare(out, *options, repo_root, timeout=900):
 @pytest.mark.slow
 def test_user_observer_is_replayed_and_scored_beside_seso_and_steso(tmp_path, ros_domain_id,
                                                                     repo_root, leso):
-    from rlv_analysis.bag_timeseries import read_vectors
-    from rlv_common.core.params import load_param_file
-    from rlv_recorder.core.bag_reader import BagReader
 
     out = tmp_path / 'cmp'
     result = _compare(out, '--duration', '2', '--scenarios', 'proposed',

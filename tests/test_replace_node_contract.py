@@ -9,7 +9,10 @@ launcher's.
 import os
 
 import pytest
+from rlv_bringup.replacements import REPLACEABLE
 from rlv_common import topics
+from rlv_controller import inner_controller_node, outer_controller_node
+from rlv_observer import observer_node
 
 DOC = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs',
                    'node-contract.md')
@@ -45,15 +48,14 @@ def test_no_topic_row_beyond_the_code():
 
 
 def _node_inputs():
-    from rlv_controller import inner_controller_node as inner
-    from rlv_controller import outer_controller_node as outer
-    from rlv_observer import observer_node as obs
     return {
         topics.GUIDANCE: ((topics.ODOMETRY, topics.FLIGHT_CONDITION), None),
-        topics.OUTER_OBSERVER: (obs.OUTER_INPUTS, obs.OUTER_TRIGGER),
-        topics.INNER_OBSERVER: (obs.INNER_INPUTS, obs.INNER_TRIGGER),
-        topics.OUTER_CONTROLLER: (outer.INPUTS, outer.REALTIME_TRIGGER),
-        topics.INNER_CONTROLLER: (inner.INPUTS, inner.REALTIME_TRIGGER),
+        topics.OUTER_OBSERVER: (observer_node.OUTER_INPUTS, observer_node.OUTER_TRIGGER),
+        topics.INNER_OBSERVER: (observer_node.INNER_INPUTS, observer_node.INNER_TRIGGER),
+        topics.OUTER_CONTROLLER: (outer_controller_node.INPUTS,
+                                  outer_controller_node.REALTIME_TRIGGER),
+        topics.INNER_CONTROLLER: (inner_controller_node.INPUTS,
+                                  inner_controller_node.REALTIME_TRIGGER),
     }
 
 
@@ -73,7 +75,6 @@ def test_node_rows_give_the_inputs_in_core_order_and_the_trigger():
 
 
 def test_replaceable_nodes_are_the_launchers():
-    from rlv_bringup.replacements import REPLACEABLE
     assert set(REPLACEABLE) == set(_node_inputs())
     with open(DOC, encoding='utf-8') as stream:
         text = stream.read()

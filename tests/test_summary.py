@@ -10,6 +10,7 @@ import os
 
 import numpy as np
 import pytest
+from rlv_bringup.core import closed_loop, scenarios
 from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core import timeseries as tsc
 from rlv_bringup.core.timeseries import TimeSeries, TimeSeriesError
@@ -546,7 +547,6 @@ def test_schema_version_matches_the_documented_one(repo_root):
 
 @pytest.fixture(scope='module')
 def short_reference_flight():
-    from rlv_bringup.core import closed_loop, scenarios
     spec = scenarios.resolve(duration_s=20.0)
     result = closed_loop.ClosedLoop(spec).run()
     summary = summary_mod.summarize(result.timeseries, spec.as_dict(), result.wall_time_s,
