@@ -11,12 +11,23 @@
 """
 import copy
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from rlv_bringup.core import closed_loop, scenarios
 from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core import timeseries as tsc
+from rlv_controller.core.gains import InnerControllerGains, OuterControllerGains
+from rlv_controller.core.inner_law import InnerLoopController
+from rlv_controller.core.outer_law import OuterLoopController
+from rlv_dynamics.core.plant import PlantConfig, RLVPlant
+from rlv_guidance.core.guidance import Guidance, GuidanceConfig
+from rlv_observer.core.seso import SESO, SESOGains
+from rlv_observer.core.steso import STESO, STESOGains
+import yaml
 
 # Stated bound for "tracked" after the initial transient (t >= SETTLE_S): every axis within
 # 2 deg of the command, the paper's proposed controller reports 1.028 / 0.18 / 0.89 deg.
@@ -103,13 +114,6 @@ def _independent_rows(spec, steps):
     wrapped, R and the gyroscopic term -J0^-1 (omega x J0 omega) of eq. (3) are computed with
     NumPy here, and the observers and controllers are driven through ``update``/``step``.
     """
-    from rlv_controller.core.gains import InnerControllerGains, OuterControllerGains
-    from rlv_controller.core.inner_law import InnerLoopController
-    from rlv_controller.core.outer_law import OuterLoopController
-    from rlv_dynamics.core.plant import PlantConfig, RLVPlant
-    from rlv_guidance.core.guidance import Guidance, GuidanceConfig
-    from rlv_observer.core.seso import SESO, SESOGains
-    from rlv_observer.core.steso import STESO, STESOGains
     params, dt = spec.params, spec.dt
     observer = {'seso': lambda block: SESO(SESOGains.from_params(block)),
                 'steso': lambda block: STESO(STESOGains.from_params(block))}[spec.observer]
@@ -262,7 +266,6 @@ def test_with_torque_limit_rescales_the_outer_acceleration_limit():
 
 
 def test_acceleration_limit_beyond_the_actuator_is_rejected(tmp_path):
-    import yaml
     with open(scenarios.gain_file('paper'), encoding='utf-8') as stream:
         doc = yaml.safe_load(stream)
     doc['outer_controller']['ros__parameters']['acceleration_limit'] = [10.0, 0.2, 0.2]
@@ -287,9 +290,6 @@ def test_compiled_flight_equals_the_python_stepped_loop(scenario, gains):
 def test_interpreted_source_equals_the_compiled_flight(tmp_path):
     """NUMBA_DISABLE_JIT=1 runs the same source as plain Python: the rows agree to 1e-12
     (the compiled code keeps IEEE semantics and the source's operation order)."""
-    import os
-    import subprocess
-    import sys
     spec = scenarios.resolve('proposed', 'paper', duration_s=1.0)
     flown = closed_loop.ClosedLoop(spec).run().timeseries.to_array()
     out = tmp_path / 'rows.npy'

@@ -10,10 +10,11 @@ one-dimensional observers of the Sec. V benchmark. A second run only loads the c
 import sys
 import time
 
+from rlv_bringup.core import closed_loop, scenarios
+
 
 def warm_up():
     """Compile (or load) every compiled function; returns the wall time [s]."""
-    from rlv_bringup.core import closed_loop, scenarios
     start = time.perf_counter()
     for scenario in scenarios.SCENARIOS:
         spec = scenarios.resolve(scenario, 'paper', duration_s=0.02)

@@ -35,6 +35,8 @@ from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.qos import CLOCK_QOS, DATA_QOS, MAX_LEAD_STEPS
 from rosgraph_msgs.msg import Clock
 
+from rlv_dynamics.core import plant as plant_core
+
 # Inputs the pipeline needs before step 0 can complete (a publisher each).
 PIPELINE_TOPICS = (topics.ATTITUDE_COMMAND, topics.ATTITUDE_COMMAND_RATE,
                    topics.OUTER_ESTIMATE, topics.INNER_ESTIMATE, topics.RATE_COMMAND,
@@ -58,7 +60,6 @@ class PlantNode(GraphNode):
     def __init__(self, node_name=topics.PLANT, **kwargs):
         super().__init__(node_name, **kwargs)
         self._declare_graph_parameters()
-        from rlv_dynamics.core import plant as plant_core
         flat = declare_core_parameters(self, plant_core.PARAMETER_DEFAULTS)
         config = build_core(self, plant_core.PlantConfig.from_params, flat, 'plant model')
         self.plant = build_core(self, plant_core.RLVPlant, config, 'plant model')
