@@ -11,6 +11,7 @@ Usage::
     python -m rlv_bringup.composed [--observer seso|steso] --ros-args --params-file FILE
 """
 import argparse
+import importlib
 import sys
 
 import rclpy
@@ -18,26 +19,19 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rlv_common import topics
 from rlv_common.node_main import EXIT_BAD_PARAMETER, ParameterValueError, spin_nodes
-from rlv_controller.inner_controller_node import InnerControllerNode
-from rlv_controller.outer_controller_node import OuterControllerNode
-from rlv_dynamics.plant_node import PlantNode
-from rlv_guidance.guidance_node import GuidanceNode
-from rlv_observer.observer_node import ObserverNode
 
-from rlv_bringup.monitor_node import MonitorNode
+from rlv_bringup.core import graph_nodes
 
 
 def build_nodes(observer):
-    """The graph's nodes, plant first (it starts the flight once the others exist)."""
+    """The graph's nodes in `topics.GRAPH_NODES` order, plant first (it starts the flight)."""
     nodes = []
     try:
-        nodes.append(PlantNode())
-        nodes.append(GuidanceNode())
-        nodes.append(ObserverNode(observer, topics.OUTER_OBSERVER, loop='outer'))
-        nodes.append(ObserverNode(observer, topics.INNER_OBSERVER, loop='inner'))
-        nodes.append(OuterControllerNode())
-        nodes.append(InnerControllerNode())
-        nodes.append(MonitorNode())
+        for name in topics.GRAPH_NODES:
+            code = graph_nodes.NODE_CODE[name]
+            node_class = getattr(importlib.import_module(code.module), code.class_name)
+            loop = topics.OBSERVER_LOOPS.get(name)
+            nodes.append(node_class(observer, name, loop=loop) if loop else node_class())
     except Exception:
         for node in nodes:
             node.destroy_node()

@@ -60,7 +60,7 @@ from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot,
 import yaml
 
 from rlv_bringup import replacements
-from rlv_bringup.core import scenarios, timeseries
+from rlv_bringup.core import graph_nodes, scenarios, timeseries
 from rlv_bringup.core.summary import overshoot_headline
 
 EXIT_OK = 0
@@ -90,17 +90,17 @@ STALL_GRACE = 2.0  # s: > the 0.25 s watchdog period of every node, with margin 
 
 
 def node_specs(observer, mode):
-    """``[(node_name, module, extra_argv, ros_params)]`` of the control graph + monitor."""
-    observer_module = 'rlv_observer.observer_node'
-    return [
-        (topics.PLANT, 'rlv_dynamics.plant_node', [], {}),
-        (topics.GUIDANCE, 'rlv_guidance.guidance_node', [], {}),
-        (topics.OUTER_OBSERVER, observer_module, [observer], {'loop': 'outer'}),
-        (topics.INNER_OBSERVER, observer_module, [observer], {'loop': 'inner'}),
-        (topics.OUTER_CONTROLLER, 'rlv_controller.outer_controller_node', [], {}),
-        (topics.INNER_CONTROLLER, 'rlv_controller.inner_controller_node', [], {}),
-        (topics.MONITOR, 'rlv_bringup.monitor_node', [], {}),
-    ]
+    """``[(node_name, module, extra_argv, ros_params)]`` of the control graph + monitor.
+
+    From the one node table (`topics.GRAPH_NODES`, `graph_nodes.NODE_CODE`); the observer
+    executables take the observer kind as their first argument and the loop as a parameter.
+    """
+    specs = []
+    for name in topics.GRAPH_NODES:
+        loop = topics.OBSERVER_LOOPS.get(name)
+        extra, params = ([observer], {'loop': loop}) if loop else ([], {})
+        specs.append((name, graph_nodes.NODE_CODE[name].module, extra, params))
+    return specs
 
 
 def _is_error_line(line):
