@@ -18,7 +18,7 @@ from mcap.reader import make_reader, NonSeekingReader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
 from rlv_common.processes import clean_zombie_shm, shm_snapshot
-from rlv_recorder import bag_info, synthetic_publisher
+from rlv_recorder import bag_info, recorder_node, synthetic_publisher
 from rlv_recorder.core import bag_reader
 from ros_helpers import ProcessGroup, python_module
 from rosbags.rosbag2 import Reader as RosbagsReader
@@ -46,10 +46,10 @@ def wait_until(predicate, what, group, timeout=EVENT_TIMEOUT_S, alive=()):
         time.sleep(0.05)
 
 
-def start_recorder(group, bag, *extra, name='recorder'):
+def start_recorder(group, bag, *extra, name='recorder', env=None):
     ready = bag.parent / f'{bag.name}.ready'
     proc = group.start(name, python_module('rlv_recorder.recorder_node', bag,
-                                           '--ready-file', ready, *extra))
+                                           '--ready-file', ready, *extra), env=env)
     wait_until(ready.exists, f'ready file of {name}', group, alive=[proc])
     return proc
 
@@ -111,6 +111,39 @@ def test_sixty_second_flight_at_graph_rate_loses_nothing(tmp_path, ros_domain_id
         xs = [decoded.pose.pose.position.x for _, _, _, decoded in
               mcap.iter_decoded_messages(topics=['/rlv/state/odometry'])]
     assert xs == [float(k) for k in range(steps)]
+
+
+def test_sigint_right_after_the_acks_drains_what_the_readers_hold(tmp_path, ros_domain_id):
+    """The publisher's acks mean the recorder's DDS readers hold every sample, not that its
+    executor took them: a recorder whose executor lags (test-only
+    ``RLV_TEST_RECORDER_TAKE_DELAY_S``, a sleep per /clock callback) and is SIGINTed as soon
+    as the publisher exits must take what its readers hold before closing the bag.
+
+    The publisher runs as fast as it can with a history deeper than the flight, so DDS can
+    repair anything and the only place left to lose messages is the recorder's stop."""
+    steps, take_delay = 1500, 0.005
+    bag = tmp_path / 'lagging'
+    with ProcessGroup() as group:
+        recorder = start_recorder(group, bag,
+                                  env={recorder_node.TAKE_DELAY_ENV: str(take_delay)})
+        publisher, counts_file = run_publisher(group, tmp_path, steps, 0,
+                                               extra=LOSSLESS_QOS)
+        assert group.wait(publisher, EVENT_TIMEOUT_S) == 0, group.logs()
+        group.interrupt(recorder)
+        assert group.wait(recorder, EVENT_TIMEOUT_S) == 0, group.logs()
+        log = group.log(recorder)
+    published = json.loads(counts_file.read_text())
+    stats = json.loads((bag / 'recorder_stats.json').read_text())
+    # The executor was behind when SIGINT came (else this test proves nothing) ...
+    assert stats['drained'] > 0, log
+    assert f'drained {stats["drained"]} messages' in log
+    # ... and the drain took all of it: the bag holds everything published.
+    assert stats['drain_complete'] is True
+    assert stats['stop_reason'] == 'SIGINT'
+    assert stats['received'] == published and stats['written'] == published
+    reader = bag_reader.BagReader(bag)
+    assert {name: info.count for name, info in reader.topics.items()} == published
+    check_values(bag, steps)
 
 
 def test_sigterm_finalises_and_stop_after_clock(tmp_path, ros_domain_id):

@@ -54,11 +54,18 @@ CLOCK_TOPIC = '/clock'
 # Deep reader queues: DDS hands samples to the reader at once, the executor takes them
 # later; a deep keep-last queue keeps a burst while Python catches up.
 SUBSCRIPTION_DEPTH = 5000
-DRAIN_QUIET_S = 0.2
-DRAIN_MAX_S = 2.0
+# Stop: drain the readers until no message came for DRAIN_QUIET_S, at most DRAIN_MAX_S
+# (a full backlog, SUBSCRIPTION_DEPTH per topic, takes seconds on a loaded machine; the
+# bound stays well inside the launcher's SIGINT grace for the recorder, 30 s).
+DRAIN_QUIET_S = 0.5
+DRAIN_MAX_S = 20.0
+# --stop-after-clock: messages still arriving for this long after the stop time are taken.
+CLOCK_STOP_DRAIN_S = 0.2
 STATS_FILE = 'recorder_stats.json'
-# Tests only: seconds the writer thread sleeps per /clock message (a slow disk).
+# Tests only: seconds the writer thread sleeps per /clock message (a slow disk), and
+# seconds the executor sleeps per /clock callback (an executor lagging behind DDS).
 WRITE_DELAY_ENV = 'RLV_TEST_RECORDER_CLOCK_DELAY_S'
+TAKE_DELAY_ENV = 'RLV_TEST_RECORDER_TAKE_DELAY_S'
 
 
 def message_class(type_name):
@@ -179,11 +186,13 @@ class Recorder(Node):
         self.explicit = list(topics) if topics else None
         self.prefixes = tuple(prefixes)
         self.received = collections.Counter()
+        self.total_received = 0
         self.last_message_wall = None
         self._subs = {}
         self._requested = {}
         self._types = {}
         self._announced = set()
+        self._take_delay = float(os.environ.get(TAKE_DELAY_ENV, '0') or 0)
         for topic, type_name in (known_types or {}).items():
             qos = known_qos(topic)
             # A best-effort request could never be upgraded without a gap: such topics
@@ -267,6 +276,9 @@ class Recorder(Node):
             source = info.get('source_timestamp') or received
             sequence = info.get('publication_sequence_number') or sequence
         self.received[topic] += 1
+        self.total_received += 1
+        if topic == CLOCK_TOPIC and self._take_delay:
+            time.sleep(self._take_delay)
         self.writer_thread.queue.append(('msg', topic, data, received, source,
                                          sequence))
 
@@ -401,7 +413,7 @@ def _spin_until_stopped(executor, node, writer_thread, args, flag):
             latest = writer_thread.latest_clock_ns
             if latest is not None and latest >= stop_after_ns:
                 clock_reached_at = now
-        if clock_reached_at is not None and now - clock_reached_at >= DRAIN_QUIET_S:
+        if clock_reached_at is not None and now - clock_reached_at >= CLOCK_STOP_DRAIN_S:
             flag.set(f'/clock reached {args.stop_after_clock} s')
         if args.stop_when_idle is not None and node.last_message_wall is not None and \
                 time.time_ns() - node.last_message_wall >= args.stop_when_idle * 1e9:
@@ -412,15 +424,40 @@ def _spin_until_stopped(executor, node, writer_thread, args, flag):
             flag.set('write error')
 
 
-def _drain(executor, node):
-    """Take what DDS has already delivered: spin until quiet (bounded)."""
+def _drain(executor, node, quiet_s=DRAIN_QUIET_S, max_s=DRAIN_MAX_S):
+    """Take what DDS has already delivered to the readers before the bag is closed.
+
+    A reliable publisher's acknowledgement means the sample is in the recorder's DDS reader
+    queue, not that the executor has taken it: a stop right after the publishers' acks would
+    otherwise drop the executor's backlog. Spins until no message callback ran for
+    ``quiet_s`` seconds, at most ``max_s`` seconds. Returns ``(messages taken, quiet)``;
+    ``quiet`` is False when the bound cut the drain while messages were still coming.
+    """
     start = time.monotonic()
-    while time.monotonic() - start < DRAIN_MAX_S:
-        before = sum(node.received.values())
-        executor.spin_once(timeout_sec=DRAIN_QUIET_S / 4)
-        executor.spin_once(timeout_sec=DRAIN_QUIET_S / 4)
-        if sum(node.received.values()) == before:
-            break
+    first = last = node.total_received
+    last_change = start
+    while True:
+        executor.spin_once(timeout_sec=quiet_s / 5)
+        now = time.monotonic()
+        if node.total_received != last:
+            last, last_change = node.total_received, now
+        elif now - last_change >= quiet_s:
+            return last - first, True
+        if now - start >= max_s:
+            return node.total_received - first, False
+
+
+def _drain_and_report(executor, node, flag):
+    """`_drain`, logged (stdout; stderr when the bound cut it); the stats' drain fields."""
+    start = time.monotonic()
+    drained, quiet = _drain(executor, node)
+    elapsed = time.monotonic() - start
+    print(f'rlv_recorder: {flag.reason}: drained {drained} messages already delivered to '
+          f'the readers in {elapsed:.2f} s', flush=True)
+    if not quiet:
+        print(f'rlv_recorder: warning: messages were still arriving after the {DRAIN_MAX_S:g} s '
+              'drain bound: the bag may miss some', file=sys.stderr, flush=True)
+    return {'drained': drained, 'drain_complete': quiet}
 
 
 def write_stats(bag_dir, stats):
@@ -457,6 +494,7 @@ def main(argv=None):
     from rclpy.experimental import EventsExecutor
     executor = EventsExecutor()
     node = None
+    drain = {'drained': 0, 'drain_complete': False}
     wall_start = time.time()
     try:
         node = Recorder(writer_thread, topics=args.topics,
@@ -472,7 +510,7 @@ def main(argv=None):
                 handle.write(bag_dir + '\n')
         print(f'rlv_recorder: READY recording to {bag_dir}', flush=True)
         _spin_until_stopped(executor, node, writer_thread, args, flag)
-        _drain(executor, node)
+        drain = _drain_and_report(executor, node, flag)
     finally:
         writer_thread.finish.set()
         writer_thread.join()
@@ -483,10 +521,11 @@ def main(argv=None):
             executor.remove_node(node)
             node.destroy_node()
         rclpy.try_shutdown()
-    return _finish(writer, writer_thread, received, bag_dir, flag, args, wall_start)
+    return _finish(writer, writer_thread, received, bag_dir, flag, args, wall_start,
+                   drain)
 
 
-def _finish(writer, writer_thread, received, bag_dir, flag, args, wall_start):
+def _finish(writer, writer_thread, received, bag_dir, flag, args, wall_start, drain):
     status = 'complete'
     if writer_thread.error is None:
         try:
@@ -503,6 +542,7 @@ def _finish(writer, writer_thread, received, bag_dir, flag, args, wall_start):
         'latest_clock_ns': writer_thread.latest_clock_ns,
         'wall_duration_s': round(time.time() - wall_start, 3),
         'bytes': os.path.getsize(os.path.join(bag_dir, writer.file_name)),
+        **drain,
     }
     try:
         write_stats(bag_dir, stats)
