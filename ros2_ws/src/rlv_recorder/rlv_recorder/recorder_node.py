@@ -18,7 +18,8 @@ first field is a Header or a Time, e.g. /clock), else the latest /clock received
 (real-time mode) = the receive time (rmw ``received_timestamp``). publish_time = the
 publisher's source timestamp (wall clock) in both modes.
 
-Stops on SIGINT/SIGTERM (after taking what DDS has already delivered), at
+Stops on SIGINT/SIGTERM (after taking what DDS has already delivered to the readers:
+`_drain`), at
 ``--stop-after-clock S`` (the first /clock >= S s, plus a short drain), or after
 ``--stop-when-idle S`` seconds without messages once recording has started.
 ``--matched-file F`` keeps ``{topic: matched publishers}`` in F (DDS matching of the
@@ -51,9 +52,12 @@ from .core import bag_writer, msg_definitions, qos_yaml, stamps
 NODE_NAME = 'rlv_recorder'
 DEFAULT_PREFIXES = ('/rlv/',)
 CLOCK_TOPIC = '/clock'
-# Deep reader queues: DDS hands samples to the reader at once, the executor takes them
-# later; a deep keep-last queue keeps a burst while Python catches up.
-SUBSCRIPTION_DEPTH = 5000
+# Deep reader queues: DDS hands samples to the reader at once (and acknowledges them), the
+# executor takes them later, and a keep-last reader queue silently replaces its oldest
+# untaken sample when full. On a loaded machine the executor falls thousands of messages
+# behind on some topics (it does not take the topics in turn), so the queue holds 40 s of a
+# 500 Hz topic. Memory follows the actual backlog, not the depth.
+SUBSCRIPTION_DEPTH = 20000
 # Stop: drain the readers until no message came for DRAIN_QUIET_S, at most DRAIN_MAX_S
 # (a full backlog, SUBSCRIPTION_DEPTH per topic, takes seconds on a loaded machine; the
 # bound stays well inside the launcher's SIGINT grace for the recorder, 30 s).

@@ -88,7 +88,7 @@ def main(argv=None):
                         help='wall-clock pace (0: as fast as possible)')
     parser.add_argument('--counts', help='write the published counts here (JSON)')
     parser.add_argument('--wait-subscribers', type=int, default=0,
-                        help='wait until /clock has this many subscriptions')
+                        help='wait until every topic has this many matched subscriptions')
     parser.add_argument('--wait-timeout', type=float, default=20.0)
     parser.add_argument('--data-depth', type=int,
                         help='history depth of the data topics (default: rlv_common.qos)')
