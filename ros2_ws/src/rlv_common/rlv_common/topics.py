@@ -17,8 +17,18 @@ INNER_CONTROLLER = 'inner_controller'
 MONITOR = 'rlv_monitor'
 RECORDER = 'rlv_recorder'
 
-CONTROL_NODES = (PLANT, GUIDANCE, OUTER_OBSERVER, INNER_OBSERVER, OUTER_CONTROLLER,
-                 INNER_CONTROLLER)
+# The node graph, plant first (it starts the flight once the others exist); the observer
+# nodes run one executable per observer class and serve the loop of OBSERVER_LOOPS. Where each
+# node's code lives is the launcher's business (rlv_bringup.core.graph_nodes).
+GRAPH_NODES = (PLANT, GUIDANCE, OUTER_OBSERVER, INNER_OBSERVER, OUTER_CONTROLLER,
+               INNER_CONTROLLER, MONITOR)
+OBSERVER_LOOPS = {OUTER_OBSERVER: 'outer', INNER_OBSERVER: 'inner'}
+# The flight software and the plant: every node of the graph but the monitor.
+CONTROL_NODES = tuple(name for name in GRAPH_NODES if name != MONITOR)
+
+# /clock every 10 steps = 10 Hz of simulated time (gazebo_ros_clock's default publish rate is
+# 10 Hz, of wall time there); docs/node-graph.md "Simulated time and /clock".
+CLOCK_DECIMATION = 10
 
 CLOCK = '/clock'
 ATTITUDE = '/rlv/state/attitude'
