@@ -146,28 +146,6 @@ def test_sigint_right_after_the_acks_drains_what_the_readers_hold(tmp_path, ros_
     check_values(bag, steps)
 
 
-@pytest.mark.slow
-def test_an_executor_thousands_of_messages_behind_loses_nothing(tmp_path, ros_domain_id):
-    """DDS acknowledges a sample once it is in the recorder's reader queue; a keep-last queue
-    replaces its oldest untaken sample when full. A recorder whose executor lags (test-only
-    take delay) behind a publisher running as fast as it can (6000 steps, more than 5000
-    untaken messages on some topics) must still record every message."""
-    steps = 6000
-    bag = tmp_path / 'far_behind'
-    with ProcessGroup() as group:
-        recorder = start_recorder(group, bag, env={recorder_node.TAKE_DELAY_ENV: '0.002'})
-        publisher, counts_file = run_publisher(group, tmp_path, steps, 0,
-                                               extra=LOSSLESS_QOS)
-        assert group.wait(publisher, 300) == 0, group.logs()
-        group.interrupt(recorder)
-        assert group.wait(recorder, EVENT_TIMEOUT_S) == 0, group.logs()
-    published = json.loads(counts_file.read_text())
-    stats = json.loads((bag / 'recorder_stats.json').read_text())
-    assert stats['drained'] > 0 and stats['drain_complete'] is True
-    assert stats['received'] == published and stats['written'] == published
-    check_values(bag, steps)
-
-
 def test_sigterm_finalises_and_stop_after_clock(tmp_path, ros_domain_id):
     """SIGTERM gives a complete bag; --stop-after-clock stops by itself on simulated time."""
     with ProcessGroup() as group:

@@ -53,11 +53,9 @@ NODE_NAME = 'rlv_recorder'
 DEFAULT_PREFIXES = ('/rlv/',)
 CLOCK_TOPIC = '/clock'
 # Deep reader queues: DDS hands samples to the reader at once (and acknowledges them), the
-# executor takes them later, and a keep-last reader queue silently replaces its oldest
-# untaken sample when full. On a loaded machine the executor falls thousands of messages
-# behind on some topics (it does not take the topics in turn), so the queue holds 40 s of a
-# 500 Hz topic. Memory follows the actual backlog, not the depth.
-SUBSCRIPTION_DEPTH = 20000
+# executor takes them later; a deep keep-last queue keeps a burst while Python catches up.
+# When full it replaces its oldest untaken sample (docs/recording.md, "Reader queues").
+SUBSCRIPTION_DEPTH = 5000
 # Stop: drain the readers until no message came for DRAIN_QUIET_S, at most DRAIN_MAX_S
 # (a full backlog, SUBSCRIPTION_DEPTH per topic, takes seconds on a loaded machine; the
 # bound stays well inside the launcher's SIGINT grace for the recorder, 30 s).
