@@ -2,6 +2,7 @@
 import ast
 import os
 import pathlib
+import subprocess
 import xml.etree.ElementTree as ElementTree
 
 import pytest
@@ -52,7 +53,7 @@ def test_every_entry_script_pins_dds_to_loopback():
     scripts = pathlib.Path(__file__).resolve().parent.parent / 'scripts'
     env = (scripts / 'env.sh').read_text()
     assert 'export FASTRTPS_DEFAULT_PROFILES_FILE="$RLV_FASTDDS_PROFILE"' in env
-    assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT' in env
+    assert 'export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in env
     for script in sorted(scripts.glob('*.sh')):
         if script.name in ('env.sh', 'lock_requirements.sh'):
             continue
@@ -62,7 +63,6 @@ def test_every_entry_script_pins_dds_to_loopback():
 
 def test_env_sh_keeps_stderr_and_takes_a_domain(tmp_path):
     """Sourcing env.sh must not swallow the script's stderr (error messages) and sets a domain."""
-    import subprocess
     env_sh = pathlib.Path(__file__).resolve().parent.parent / 'scripts' / 'env.sh'
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
     env['TMPDIR'] = str(tmp_path)

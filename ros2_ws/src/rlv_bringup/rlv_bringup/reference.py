@@ -80,7 +80,8 @@ def write_outputs(args, series, scenario_dict, wall, status, message, torque_lim
     if args.summary:
         summary_mod.write_summary(summary, args.summary)
     if args.plots and len(series) > 1:
-        from rlv_bringup.core import plots
+        # Lazy: plots imports matplotlib.pyplot (0.6 s or more), paid only with --plots.
+        from rlv_bringup.core import plots  # noqa: PLC0415
         label = f"{scenario_dict.get('name')} / {scenario_dict.get('gains')}"
         plots.plot_run(series, args.plots, label=label, torque_limit=torque_limit)
     return summary
@@ -112,6 +113,7 @@ def print_report(summary, stream=sys.stdout):
     print('convergence [s]: ' + ', '.join(
         f"{loop} {'not reached' if conv[loop] is None else f'{conv[loop]:.2f}'}"
         for loop in ('outer', 'inner')), file=stream)
+    print(summary_mod.overshoot_headline(summary), file=stream)
     print('max |rate| [deg/s]: ' + _format_axes(summary['max_abs_rate_deg_s']), file=stream)
     torque = summary['torque']
     print('max |torque| [N m]: ' + _format_axes(summary['max_abs_torque_Nm']), file=stream)
