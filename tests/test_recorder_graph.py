@@ -15,10 +15,14 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 import pytest
+from rclpy.qos import ReliabilityPolicy
 from rlv_analysis.bag_timeseries import bag_to_timeseries, read_vectors
-from rlv_recorder.core import bag_reader
+from rlv_bringup.core.timeseries import TimeSeries
+from rlv_common.qos import CLOCK_QOS
+from rlv_recorder.core import bag_reader, stamps
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+import yaml
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
@@ -47,13 +51,10 @@ def run_sim(tmp_path, duration, scenario='proposed'):
 
 
 def clock_is_reliable():
-    from rclpy.qos import ReliabilityPolicy
-    from rlv_common.qos import CLOCK_QOS
     return CLOCK_QOS.reliability == ReliabilityPolicy.RELIABLE
 
 
 def stamps_of(reader, topic):
-    from rlv_recorder.core import stamps
     return [stamps.leading_stamp_ns(m.data) for m in reader.messages([topic])]
 
 
@@ -81,7 +82,6 @@ def test_sixty_second_lockstep_flight_is_recorded_completely(tmp_path, ros_domai
     assert recording['complete'], recording['differences']
     assert recording['topics']['/clock'] == {'published': steps, 'written': steps}
     # Every topic's offered QoS is known at close, even when subscribed before its publisher.
-    import yaml
     metadata = yaml.safe_load((bag / 'metadata.yaml').read_text())
     for entry in metadata['rosbag2_bagfile_information']['topics_with_message_count']:
         assert entry['topic_metadata']['offered_qos_profiles'], entry['topic_metadata']
@@ -103,7 +103,6 @@ def test_sixty_second_lockstep_flight_is_recorded_completely(tmp_path, ros_domai
     # The monitor's rows (what the graph published, seen by another subscriber) agree.
     series = bag_to_timeseries(bag)
     assert len(series) == steps
-    from rlv_bringup.core.timeseries import TimeSeries
     monitor = TimeSeries.from_csv(str(run_dir / 'rows.csv'))
     for column in ('alpha', 'beta', 'gamma', 'wx', 'M_x', 'Df_hat_y', 'Dd_true_z'):
         np.testing.assert_array_equal(monitor[column][:steps], series[column], column)

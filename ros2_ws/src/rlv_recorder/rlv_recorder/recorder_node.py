@@ -44,8 +44,11 @@ import threading
 import time
 
 import rclpy
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rlv_common import qos as graph_qos
+from rlv_common import topics as contract
 
 from .core import bag_writer, msg_definitions, qos_yaml, stamps
 
@@ -293,7 +296,9 @@ class Recorder(Node):
 
     def publish_progress_on(self, topic, period=0.01):
         """Publish the latest /clock stamp the writer has taken on ``topic`` (see module doc)."""
-        from geometry_msgs.msg import Vector3Stamped
+        # Lazy: geometry_msgs adds 0.1 s to the 0.2 s of --help and of a bad-argument exit
+        # (measured at load 8); a recorded run pays it here, where the progress topic is made.
+        from geometry_msgs.msg import Vector3Stamped  # noqa: PLC0415
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -316,17 +321,9 @@ def known_qos(topic):
     The reliability and durability of the graph's own profiles (`rlv_common.qos`): /clock
     as ``CLOCK_QOS`` offers it, every other topic as ``DATA_QOS``; a deep keep-last queue.
     """
-    try:
-        from rlv_common import qos as graph_qos
-        profile = graph_qos.CLOCK_QOS if topic == CLOCK_TOPIC else graph_qos.DATA_QOS
-        reliability, durability = profile.reliability, profile.durability
-    except ImportError:
-        reliability = ReliabilityPolicy.BEST_EFFORT if topic == CLOCK_TOPIC \
-            else ReliabilityPolicy.RELIABLE
-        durability = DurabilityPolicy.VOLATILE if topic == CLOCK_TOPIC \
-            else DurabilityPolicy.TRANSIENT_LOCAL
+    profile = graph_qos.CLOCK_QOS if topic == CLOCK_TOPIC else graph_qos.DATA_QOS
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SUBSCRIPTION_DEPTH,
-                      reliability=reliability, durability=durability)
+                      reliability=profile.reliability, durability=profile.durability)
 
 
 def _compatible(requested, offers):
@@ -342,12 +339,8 @@ def _compatible(requested, offers):
 
 
 def contract_types():
-    """``{topic: type}`` of the interface contract (empty if rlv_common is unavailable)."""
-    try:
-        from rlv_common import topics
-    except ImportError:
-        return {}
-    return {info.name: info.type for info in topics.TOPICS}
+    """``{topic: type}`` of the interface contract (`rlv_common.topics.TOPICS`)."""
+    return {info.name: info.type for info in contract.TOPICS}
 
 
 def build_parser():
@@ -493,7 +486,6 @@ def main(argv=None):
     rclpy.init(args=['rlv_recorder'] + ros_args,
                signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     _install_signals(flag)
-    from rclpy.experimental import EventsExecutor
     executor = EventsExecutor()
     node = None
     drain = {'drained': 0, 'drain_complete': False}

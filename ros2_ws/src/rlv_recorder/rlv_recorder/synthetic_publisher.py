@@ -15,9 +15,14 @@ import json
 import sys
 import time
 
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
 import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rlv_common import qos, topics
+from rosgraph_msgs.msg import Clock
 
 DT_NS = 10_000_000
 
@@ -28,7 +33,6 @@ def expected_vector(topic_index, step):
 
 
 def vector_topics():
-    from rlv_common import topics
     return [t.name for t in topics.TOPICS
             if t.type == topics.VECTOR and t.name.startswith('/rlv/')]
 
@@ -38,12 +42,6 @@ class SyntheticGraph(Node):
 
     def __init__(self, name='rlv_synthetic_graph', data_depth=None, reliable_clock=False):
         super().__init__(name)
-        from geometry_msgs.msg import Vector3Stamped
-        from nav_msgs.msg import Odometry
-        from rlv_common import qos, topics
-        from rosgraph_msgs.msg import Clock
-        self._types = (Vector3Stamped, Odometry, Clock)
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
         data_qos = qos.DATA_QOS if data_depth is None else QoSProfile(
             history=qos.DATA_QOS.history, depth=data_depth,
             reliability=qos.DATA_QOS.reliability, durability=qos.DATA_QOS.durability)
@@ -58,19 +56,18 @@ class SyntheticGraph(Node):
         self.counts.update({name: 0 for name, _ in self.vector_pubs})
 
     def publish_step(self, step):
-        vector_cls, odom_cls, clock_cls = self._types
         sec, nanosec = divmod(step * DT_NS, 1_000_000_000)
-        clock = clock_cls()
+        clock = Clock()
         clock.clock.sec, clock.clock.nanosec = sec, nanosec
         self.clock_pub.publish(clock)
         self.counts['/clock'] += 1
         for index, (name, pub) in enumerate(self.vector_pubs):
-            msg = vector_cls()
+            msg = Vector3Stamped()
             msg.header.stamp = clock.clock
             msg.vector.x, msg.vector.y, msg.vector.z = expected_vector(index, step)
             pub.publish(msg)
             self.counts[name] += 1
-        odom = odom_cls()
+        odom = Odometry()
         odom.header.stamp = clock.clock
         odom.header.frame_id = 'launch'
         odom.child_frame_id = 'body'
