@@ -27,10 +27,11 @@ def test_ruff_check_finds_nothing():
 def test_ruff_applies_the_configured_rules(tmp_path):
     """The configuration is live: a file breaking each rule family is reported."""
     sample = tmp_path / 'sample.py'
-    sample.write_text('import sys\nimport os\n\nx = 1  ' + '#' * 100 + '\n', encoding='utf-8')
+    sample.write_text('import sys\nimport os\n\nx = 1  ' + '#' * 100 + '\n\n\n'
+                      'def f():\n    import json\n    return json\n', encoding='utf-8')
     result = subprocess.run([_ruff(), 'check', '--no-cache', '--config', str(REPO / 'ruff.toml'),
                              '--output-format', 'concise', str(sample)],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 1
-    for code in ('F401', 'I001', 'E501'):
+    for code in ('F401', 'I001', 'E501', 'PLC0415'):
         assert code in result.stdout, result.stdout
