@@ -1,4 +1,6 @@
 """Cheap validation of 3-vectors on the flight software's hot paths."""
+import math
+
 import numpy as np
 
 
@@ -33,3 +35,14 @@ def array3(value, name, error_type=ValueError):
             and value.flags.c_contiguous:
         return value
     return np.array(values)
+
+
+def step_size(dt, error):
+    """A finite step > 0 [s] as a float, or ``error`` (an exception class) naming it."""
+    try:
+        valid = not isinstance(dt, bool) and 0.0 < dt < math.inf
+    except TypeError:
+        valid = False
+    if not valid:
+        raise error(f'dt must be a finite step > 0 s, got {dt!r}')
+    return float(dt)

@@ -1,7 +1,7 @@
 """Errors and the cheap input checks of the controllers' per-step path."""
-import math
 
 from rlv_common.core.vectors import floats3 as _floats3
+from rlv_common.core.vectors import step_size as _step_size
 
 LAWS = ('proposed', 'compared')
 DISCRETIZATIONS = ('implicit', 'explicit')
@@ -41,10 +41,4 @@ def floats3(value, name):
 
 def check_dt(dt):
     """A finite step > 0 [s] as a float, or :class:`ControllerInputError`."""
-    try:
-        valid = not isinstance(dt, bool) and 0.0 < dt < math.inf
-    except TypeError:
-        valid = False
-    if not valid:
-        raise ControllerInputError(f'dt must be a finite step > 0 s, got {dt!r}')
-    return float(dt)
+    return _step_size(dt, ControllerInputError)

@@ -31,6 +31,7 @@ import math
 import numpy as np
 from rlv_common.core.jit import compiled
 from rlv_common.core.vectors import floats3 as _floats3
+from rlv_common.core.vectors import step_size as _step_size
 
 # Gains vector: kind, sign of the corrections (+1 stabilising; -1 the printed eq. 42),
 # beta_1..beta_4, and the shape parameters a, b (SESO: sigmoid a, b; STESO: exponent a).
@@ -56,13 +57,7 @@ def as_vector(value, dim, name):
 
 def check_dt(dt):
     """Validate a step size [s]."""
-    try:
-        valid = not isinstance(dt, bool) and 0.0 < dt < math.inf
-    except TypeError:
-        valid = False
-    if not valid:
-        raise ObserverInputError(f'dt must be a finite step > 0 s, got {dt!r}')
-    return float(dt)
+    return _step_size(dt, ObserverInputError)
 
 
 class ExtendedStateObserver:
