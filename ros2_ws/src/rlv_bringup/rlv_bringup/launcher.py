@@ -712,9 +712,9 @@ def _execute(run, bag_dir):
     if bag_dir:
         expected.append(topics.RECORDER)
     graph_params = {'mode': args.mode, 'duration': spec.duration_s,
-                    'stall_timeout': args.stall_timeout, 'codec': args.codec}
+                    'stall_timeout': args.stall_timeout,
+                    'startup_timeout': args.startup_timeout, 'codec': args.codec}
     plant_extra = {'expected_nodes': expected, 'latency_report': latency_path,
-                   'startup_timeout': args.startup_timeout,
                    'flow_control_topic': topics.MONITOR_PROGRESS,
                    'clock_decimation': clock_decimation(args, bag_dir)}
     if bag_dir:

@@ -66,9 +66,7 @@ class MonitorNode(GraphNode):
         self.output = self.declare('output', '', 'write the rows here (.npy)')
         self.progress_period = self.declare_number(
             'progress_period', 2.0, 'wall seconds between progress lines', positive=True)
-        self.stall_timeout = self.declare_number(
-            'stall_timeout', 10.0, 'lockstep: wall time without a new complete row [s]',
-            positive=True)
+        self.declare_stall_timeouts('lockstep: wall time without a new complete row [s]')
         self.codec = self.declare_choice('codec', cdr.CODEC_STRUCT, cdr.CODECS,
                                          'message (de)serialisation of the node graph')
         raw = self.codec == cdr.CODEC_STRUCT
@@ -190,13 +188,14 @@ class MonitorNode(GraphNode):
                   flush=True)
 
     def _check_progress(self):
+        limit = self.stall_limit(first_step=self.complete == 0)
         if self.mode == LOCKSTEP and self._started and not self.done \
-                and self._watchdog.expired():
+                and self._watchdog.idle_time() > limit:
             missing = [topic for topic, names in VECTOR_COLUMNS.items()
                        if self.complete < self.steps
                        and math.isnan(self.rows[self.complete, tsc.STANDARD_COLUMNS.index(
                            names[0])]) and topic not in NAN_ALLOWED]
-            self.fail(f'no complete row for {self.stall_timeout:g} s at step {self.complete}: '
+            self.fail(f'no complete row for {limit:g} s at step {self.complete}: '
                       f'missing {", ".join(missing) or "odometry"}', EXIT_STALLED)
 
     def received_rows(self):

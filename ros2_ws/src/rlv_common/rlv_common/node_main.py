@@ -147,6 +147,24 @@ class GraphNode(Node):
                                        positive=True)
         self.steps = int(round(duration / self.dt))
 
+    def declare_stall_timeouts(self, stall_description):
+        """Declare ``stall_timeout`` and ``startup_timeout`` [s]; sets both attributes.
+
+        Before the first complete step a node may still be matching its subscriptions, which
+        under load takes longer than a stall between two steps (each endpoint is discovered on
+        its own), so the first step is allowed the start-up bound: see `stall_limit`.
+        """
+        self.stall_timeout = self.declare_number('stall_timeout', 10.0, stall_description,
+                                                 positive=True)
+        self.startup_timeout = self.declare_number(
+            'startup_timeout', 60.0, 'wall time allowed for the first complete step, while '
+            'subscriptions are still being matched [s]', positive=True)
+
+    def stall_limit(self, first_step):
+        """Seconds without progress that count as a stall (the start-up bound at step 0)."""
+        return max(self.stall_timeout, self.startup_timeout) if first_step \
+            else self.stall_timeout
+
     def parameter_overrides_under(self, prefix):
         """``{name: value}`` of every parameter given for this node that starts with prefix."""
         overrides = self._parameter_overrides  # the values of --params-file and -p

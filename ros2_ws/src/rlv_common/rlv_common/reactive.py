@@ -38,9 +38,8 @@ class ReactiveNode(GraphNode):
     def __init__(self, node_name, **kwargs):
         super().__init__(node_name, **kwargs)
         self.declare_time_base()
-        self.stall_timeout = self.declare_number(
-            'stall_timeout', 10.0, 'wall time without a complete step before the node ends '
-            'with an error naming the missing topics [s]', positive=True)
+        self.declare_stall_timeouts('wall time without a complete step before the node ends '
+                                    'with an error naming the missing topics [s]')
         self.codec = self.declare_choice('codec', cdr.CODEC_STRUCT, cdr.CODECS,
                                          'message (de)serialisation of the node graph')
         self.rejected = 0
@@ -147,9 +146,11 @@ class ReactiveNode(GraphNode):
         raise NotImplementedError
 
     def _check_progress(self):
-        if self.started and not self.done and self._watchdog.expired():
+        limit = self.stall_limit(first_step=self._sync is not None and
+                                 self._sync.next_step == 0)
+        if self.started and not self.done and self._watchdog.idle_time() > limit:
             missing = self._sync.missing()
-            self.fail(f'no complete input set for {self.stall_timeout:g} s at step '
+            self.fail(f'no complete input set for {limit:g} s at step '
                       f'{self._sync.next_step} (t = {self._sync.next_step * self.dt:.2f} s): '
                       f'waiting for {", ".join(missing) or "nothing"}', EXIT_STALLED)
 

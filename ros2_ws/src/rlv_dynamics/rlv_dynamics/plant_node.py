@@ -91,12 +91,8 @@ class PlantNode(GraphNode):
         check_mode(self.mode)
         if self.steps < 1:
             raise ParameterValueError(f'{self.get_name()}: parameter duration must be >= dt')
-        self.startup_timeout = self.declare_number(
-            'startup_timeout', 60.0, 'wall time to wait for every node and topic [s]',
-            positive=True)
-        self.stall_timeout = self.declare_number(
-            'stall_timeout', 10.0, 'lockstep: wall time without a torque before the run '
-            'ends with an error [s]', positive=True)
+        self.declare_stall_timeouts('lockstep: wall time without a torque before the run '
+                                    'ends with an error [s]')
         # An empty list arrives as None from the command line (-p expected_nodes:=[]).
         expected = self.declare('expected_nodes', list(topics.CONTROL_NODES[1:]),
                                 'nodes that must be in the graph before step 0')
@@ -321,14 +317,17 @@ class PlantNode(GraphNode):
         if not self.stepper.started or self.done or self.mode != LOCKSTEP:
             return
         waiting = self.stepper.waiting_for()
-        if self._watchdog.expired() and waiting:
+        limit = self.stall_limit(first_step=self.k == 0)
+        if self._watchdog.idle_time() <= limit:
+            return
+        if waiting:
             acked = ', '.join(f'{name} at step {self.stepper.flow.acked[name]}'
                               for name in waiting)
-            self.fail(f'no progress for {self.stall_timeout:g} s at step {self.k}: waiting for '
+            self.fail(f'no progress for {limit:g} s at step {self.k}: waiting for '
                       f'{acked}', EXIT_STALLED)
-        elif self._watchdog.expired():
+        else:
             nodes, missing = self.missing_inputs()
-            self.fail(f'no progress for {self.stall_timeout:g} s at step {self.k} '
+            self.fail(f'no progress for {limit:g} s at step {self.k} '
                       f'(t = {self.k * self.dt:.2f} s): no {topics.TORQUE_COMMAND} stamped '
                       f'{self.k * self.dt_ns} ns; topics without a publisher: '
                       f'{missing or "none"}; nodes gone: {nodes or "none"}', EXIT_STALLED)
