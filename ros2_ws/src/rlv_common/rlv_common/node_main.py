@@ -26,6 +26,7 @@ import math
 import os
 import signal
 import sys
+import threading
 import time
 
 from rcl_interfaces.msg import ParameterDescriptor
@@ -197,8 +198,48 @@ class GraphNode(Node):
             listener(self)
 
 
-def spin_nodes(nodes, executor_kind='events', spin_timeout=SPIN_TIMEOUT):
+# s: the whole teardown after the run (flush, executor shutdown, destroying the DDS entities)
+TEARDOWN_TIMEOUT = FLUSH_TIMEOUT + 3.0
+
+
+class ExitGuard:
+    """Ends the process with its exit code when the teardown after the run hangs.
+
+    A finished node was seen blocked in Fast DDS's teardown, in C code where neither SIGINT
+    nor SIGTERM reaches Python, until the launcher's SIGKILL. Its messages were flushed by
+    then, so exiting is safe; the guard makes such a node exit by itself, saying so.
+    """
+
+    def __init__(self, timeout=TEARDOWN_TIMEOUT):
+        self.timeout = timeout
+        self._timer = None
+
+    def arm(self, code):
+        """Exit with ``code`` unless `cancel` comes within the timeout."""
+        self.cancel()
+        self._timer = threading.Timer(self.timeout, self._expire, args=(code,))
+        self._timer.daemon = True
+        self._timer.start()
+
+    def cancel(self):
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
+
+    def _expire(self, code):
+        print(f'teardown did not finish within {self.timeout:g} s after the run; exiting '
+              f'with code {code}', file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(code)
+
+
+EXIT_GUARD = ExitGuard()
+
+
+def spin_nodes(nodes, executor_kind='events', spin_timeout=SPIN_TIMEOUT, exit_guard=None):
     """Spin until every node is done (or one failed) or rclpy shuts down.
+
+    ``exit_guard`` (an `ExitGuard`) is armed for the teardown that follows the run.
 
     Returns the worst exit code.
     """
@@ -216,6 +257,8 @@ def spin_nodes(nodes, executor_kind='events', spin_timeout=SPIN_TIMEOUT):
     try:
         while rclpy.ok() and not ended.done():
             executor.spin_until_future_complete(ended, timeout_sec=spin_timeout)
+        if exit_guard is not None:
+            exit_guard.arm(max((node.exit_code for node in nodes), default=EXIT_OK))
         if rclpy.ok():
             flush_publishers(nodes)
     finally:
@@ -270,7 +313,7 @@ def main(node_class, args=None, executor_kind='events'):
     code = EXIT_OK
     try:
         node = node_class()
-        code = spin_nodes([node], executor_kind)
+        code = spin_nodes([node], executor_kind, exit_guard=EXIT_GUARD)
     except (KeyboardInterrupt, ExternalShutdownException):
         code = node.exit_code if node is not None else EXIT_OK
     except (ParameterValueError, ParameterException) as err:
@@ -282,8 +325,11 @@ def main(node_class, args=None, executor_kind='events'):
         if node is not None:
             name = node.get_name()
             node.destroy_node()
+            EXIT_GUARD.cancel()
             hang_if_requested([name])
+        EXIT_GUARD.arm(code)
         rclpy.try_shutdown()
+        EXIT_GUARD.cancel()
     sys.exit(code)
 
 
