@@ -47,8 +47,10 @@ from rlv_controller.core.inner_law import inner_law_step, InnerLoopController, S
 from rlv_controller.core.linear3 import SINGULAR_DET, singular_error
 from rlv_controller.core.loops import outer_control
 from rlv_controller.core.outer_law import OuterLoopController
+from rlv_dynamics.core import actuator as act
 from rlv_dynamics.core import fast_dynamics as fd
 from rlv_dynamics.core import plant_outputs as po
+from rlv_dynamics.core import sensors as sens
 from rlv_dynamics.core.plant import PlantConfig, PlantError, RLVPlant, truth_at, unwrap_euler
 from rlv_guidance.core.guidance import Guidance, guidance_step, GuidanceConfig
 from rlv_observer.core import loops as obs_loops
@@ -205,7 +207,8 @@ class ClosedLoop:
         """Advance the loop from step k to k+1; returns the row of step k (column order)."""
         p = self.parts
         dt = self.dt
-        out = p.plant.outputs()
+        truth = p.plant.outputs()
+        out = p.plant.measured_outputs()
         omega_d, d_omega_d = p.guidance.command
         df_hat = p.outer_obs.disturbance_estimate
         dd_hat = p.inner_obs.disturbance_estimate
@@ -222,6 +225,7 @@ class ClosedLoop:
         row = self._row(out, omega_d, d_omega_d, omega_c, d_omega_c, torque, df_hat, df_true,
                         dd_hat, dd_true)
         p.plant.step(torque, dt)
+        self._fill_truth(row, truth)
         self.k += 1
         return row
 
@@ -232,7 +236,8 @@ class ClosedLoop:
         clock = time.perf_counter
         times = self.part_times
         t0 = clock()
-        out = p.plant.outputs()
+        truth = p.plant.outputs()
+        out = p.plant.measured_outputs()
         t1 = clock()
         omega_d, d_omega_d = p.guidance.command
         t2 = clock()
@@ -257,6 +262,7 @@ class ClosedLoop:
                         dd_hat, dd_true)
         t8 = clock()
         p.plant.step(torque, dt)
+        self._fill_truth(row, truth)
         t9 = clock()
         times['plant'] += (t1 - t0) + (t5 - t4) + (t9 - t8)
         times['guidance'] += (t2 - t1) + (t7 - t6)
@@ -276,7 +282,14 @@ class ClosedLoop:
             out.euler_angles,
             (out.mach, out.dynamic_pressure, out.altitude,
              out.speed, out.flight_path_angle, out.bank_angle),
-            out.position_L, out.velocity_B))
+            out.position_L, out.velocity_B, _NAN9))
+
+    def _fill_truth(self, row, truth):
+        """The truth block of the row of step k, once the plant has stepped: the true
+        attitude and rates of step k and the torque applied over it."""
+        row[tsc.TRUE_ATTITUDE_START:tsc.TRUE_ATTITUDE_START + 3] = truth.attitude
+        row[tsc.TRUE_RATE_START:tsc.TRUE_RATE_START + 3] = truth.angular_velocity
+        row[tsc.APPLIED_TORQUE_START:tsc.APPLIED_TORQUE_START + 3] = self.parts.plant.applied
 
     def check(self, row):
         """Raise `DivergenceError` naming the cause if the row of step k is out of bounds."""
@@ -356,7 +369,9 @@ class ClosedLoop:
         first = plant.step_index
         count, outcome, value = fly(
             steps, first, self.dt, self._bound, rows, record, plant.x, plant.euler,
-            plant.model, plant.tables, plant.applied, guidance.state, guidance.filter.state,
+            plant.model, plant.tables, plant.applied, plant.sensors_enabled,
+            plant.sensor_state, plant.sensor_coefficients, plant.sensor_seed,
+            plant.actuator_ideal, plant.actuator_coefficients, guidance.state, guidance.filter.state,
             guidance.filter.natural_frequency, guidance.config_vector, guidance.schedules,
             p.outer_obs.state, p.outer_obs.gains_vector, p.inner_obs.state,
             p.inner_obs.gains_vector, p.outer_ctrl.state, p.outer_ctrl.gains_vector,
@@ -399,6 +414,7 @@ class ClosedLoop:
 
 
 _NAN3 = np.full(3, np.nan)
+_NAN9 = np.full(9, np.nan)
 # Outcome of the compiled flight: ok, diverged (the last row is out of bounds), or the
 # failure a component of `step` would raise (value: altitude or det R).
 (FLIGHT_OK, FLIGHT_DIVERGED, FLIGHT_OUTPUTS_OUTSIDE, FLIGHT_SINGULAR, FLIGHT_PLANT_OUTSIDE,
@@ -407,7 +423,8 @@ _NAN3 = np.full(3, np.nan)
 
 @compiled
 def fly(steps, first_step, dt, bound, rows, record, x, euler, model, tables, applied,
-        guidance_state, filter_state, natural_frequency, guidance_config, schedules,
+        sensors_enabled, sensor_state, sensor_coefficients, sensor_seed, actuator_ideal,
+        actuator_coefficients, guidance_state, filter_state, natural_frequency, guidance_config, schedules,
         outer_obs_state, outer_obs_gains, inner_obs_state, inner_obs_gains, outer_ctrl_state,
         outer_ctrl_gains, inner_ctrl_state, inner_ctrl_gains, inertia):
     """Up to ``steps`` steps of `ClosedLoop.step`, compiled: ``(count, outcome, value)``.
@@ -423,7 +440,12 @@ def fly(steps, first_step, dt, bound, rows, record, x, euler, model, tables, app
         out, inside = po.output_vector(x, euler, model, tables)
         if not inside:
             return i, FLIGHT_OUTPUTS_OUTSIDE, out[po.O_ALTITUDE]
-        attitude, omega, euler_angles = out[0:3], out[3:6], out[6:9]
+        if sensors_enabled:
+            attitude, omega, euler_angles = sens.measure(
+                out[0:3], out[3:6], out[6:9], sensor_state, sensor_coefficients, sensor_seed,
+                first_step + i)
+        else:
+            attitude, omega, euler_angles = out[0:3], out[3:6], out[6:9]
         command, command_rate = filter_state[0:3].copy(), filter_state[3:6].copy()
         df_hat, dd_hat = outer_obs_state[3:6].copy(), inner_obs_state[3:6].copy()
         omega_c, omega_c_rate, det = outer_control(outer_ctrl_state, outer_ctrl_gains,
@@ -434,6 +456,8 @@ def fly(steps, first_step, dt, bound, rows, record, x, euler, model, tables, app
         torque = inner_law_step(inner_ctrl_state, inner_ctrl_gains, omega, omega_c,
                                  omega_c_rate, dd_hat, dt)
         applied_torque = fd.clamp_torque(torque, model)
+        if not actuator_ideal:
+            applied_torque = act.actuator_output(applied, applied_torque, actuator_coefficients)
         df_true, dd_true = truth_at(x, euler, applied_torque, t, model, tables)
         outer_observer_step(outer_obs_state, outer_obs_gains, attitude, omega, euler_angles,
                              command, command_rate, dt)
@@ -454,6 +478,9 @@ def fly(steps, first_step, dt, bound, rows, record, x, euler, model, tables, app
             row[37 + j] = euler_angles[j]
             row[46 + j] = out[po.O_POSITION + j]
             row[49 + j] = out[po.O_VELOCITY_B + j]
+            row[tsc.TRUE_ATTITUDE_START + j] = out[po.O_ALPHA + j]
+            row[tsc.TRUE_RATE_START + j] = out[po.O_WX + j]
+            row[tsc.APPLIED_TORQUE_START + j] = applied_torque[j]
         row[40], row[41], row[42] = out[po.O_MACH], out[po.O_QBAR], out[po.O_ALTITUDE]
         row[43], row[44], row[45] = out[po.O_SPEED], out[po.O_THETA], out[po.O_BANK]
         status, altitude = fd.rk4_step(x, applied_torque, t, dt, model, tables)
@@ -461,6 +488,8 @@ def fly(steps, first_step, dt, bound, rows, record, x, euler, model, tables, app
             return i, (FLIGHT_PLANT_OUTSIDE if status == fd.STEP_OUT_OF_ATMOSPHERE
                        else FLIGHT_PLANT_NON_FINITE), altitude
         applied[:] = applied_torque
+        if sensors_enabled:
+            sens.sensor_advance(sensor_state, sensor_coefficients, sensor_seed, first_step + i)
         unwrap_euler(x, euler)
         if not row_within_bounds(row, bound):
             return i + 1, FLIGHT_DIVERGED, 0.0

@@ -13,7 +13,10 @@ topics carry. A column whose value is not available (e.g. the unsaturated torque
 the controller does not expose it) holds NaN.
 
 The standard columns (`STANDARD_COLUMNS`) and the topic each comes from are listed in
-``docs/summary-schema.md``.
+``docs/summary-schema.md``. ``alpha ..``, ``wx ..`` and ``phi ..`` are the MEASURED values
+the flight software sees (``/rlv/state/*``); ``alpha_true ..``, ``wx_true ..`` the truth and
+``M_applied_*`` the torque the actuator applies (``/rlv/truth/*``, docs/realism.md). With
+the sensors off and an ideal actuator the truth columns equal the measured ones and ``M``.
 """
 import csv
 import math
@@ -44,13 +47,17 @@ FLIGHT_CONDITION_COLUMNS = ('mach', 'qbar', 'altitude')             # flight_con
 FLIGHT_PATH_COLUMNS = ('speed', 'theta', 'gamma_v')                 # flight_path
 POSITION_COLUMNS = _vec('pos')                                      # odometry, launch frame L
 VELOCITY_COLUMNS = _vec('vel_B')                                    # odometry, body frame B
+TRUE_ATTITUDE_COLUMNS = ('alpha_true', 'beta_true', 'gamma_true')   # /rlv/truth/attitude
+TRUE_RATE_COLUMNS = ('wx_true', 'wy_true', 'wz_true')               # /rlv/truth/angular_...
+APPLIED_TORQUE_COLUMNS = _vec('M_applied')                          # /rlv/truth/applied_torque
 
 STANDARD_COLUMNS = (
     TIME_COLUMNS + ATTITUDE_COLUMNS + RATE_COLUMNS + COMMAND_COLUMNS + COMMAND_RATE_COLUMNS
     + RATE_COMMAND_COLUMNS + RATE_COMMAND_RATE_COLUMNS + TORQUE_COLUMNS + TORQUE_DEMAND_COLUMNS
     + OUTER_ESTIMATE_COLUMNS + OUTER_TRUTH_COLUMNS + INNER_ESTIMATE_COLUMNS
     + INNER_TRUTH_COLUMNS + EULER_COLUMNS + FLIGHT_CONDITION_COLUMNS + FLIGHT_PATH_COLUMNS
-    + POSITION_COLUMNS + VELOCITY_COLUMNS
+    + POSITION_COLUMNS + VELOCITY_COLUMNS + TRUE_ATTITUDE_COLUMNS + TRUE_RATE_COLUMNS
+    + APPLIED_TORQUE_COLUMNS
 )
 
 # Positions in STANDARD_COLUMNS of the first attitude and first attitude-command column, and
@@ -58,6 +65,11 @@ STANDARD_COLUMNS = (
 ATTITUDE_START = STANDARD_COLUMNS.index(ATTITUDE_COLUMNS[0])
 COMMAND_START = STANDARD_COLUMNS.index(COMMAND_COLUMNS[0])
 FINITE_REQUIRED_END = STANDARD_COLUMNS.index(TORQUE_COLUMNS[-1]) + 1
+# Positions of the truth blocks (the attitude and rates the sensors measure, the torque the
+# actuator applies): the physics, which the summary's tracking errors use.
+TRUE_ATTITUDE_START = STANDARD_COLUMNS.index(TRUE_ATTITUDE_COLUMNS[0])
+TRUE_RATE_START = STANDARD_COLUMNS.index(TRUE_RATE_COLUMNS[0])
+APPLIED_TORQUE_START = STANDARD_COLUMNS.index(APPLIED_TORQUE_COLUMNS[0])
 
 # The columns a CSV must have to be summarised.
 REQUIRED_COLUMNS = (

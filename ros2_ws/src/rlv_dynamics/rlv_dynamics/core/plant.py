@@ -33,7 +33,9 @@ from rlv_common.core import frames
 from rlv_common.core.angles import unwrap_near
 from rlv_common.core.jit import compiled, warm_up
 
+from rlv_dynamics.core import actuator as act
 from rlv_dynamics.core import fast_dynamics as fd
+from rlv_dynamics.core import sensors as sens
 from rlv_dynamics.core.aerodynamics import AeroModel
 from rlv_dynamics.core.atmosphere import US76Atmosphere
 from rlv_dynamics.core.initial_conditions import initial_state
@@ -87,6 +89,16 @@ class RLVPlant:
         self.model, self.tables = fd.build_model(
             self.aero, self.atmosphere, c.disturbance, self.inertia, self.inertia_nominal,
             self.mass, self._mu, self._re, c.aero_enabled, self._limit)
+        s = c.sensors
+        self.sensors_enabled = bool(s.enabled)
+        self.sensor_seed = sens.seed_word(s.seed)
+        self.sensor_coefficients = sens.sensor_vector(
+            c.dt, s.noise_density, s.bias_sigma, s.bias_random_walk, s.quantization,
+            s.attitude_noise, s.attitude_bias_sigma, s.correlation_time, s.noise_scale)
+        self.actuator_coefficients = act.actuator_vector(c.dt, c.actuator_time_constant,
+                                                         c.actuator_rate_limit)
+        self.actuator_ideal = act.is_ideal(self.actuator_coefficients)
+        self.sensor_state = np.zeros(sens.SENSOR_STATE_SIZE)
         self.reset()
         warm_up(RLVPlant.warm_up_step, self, c.dt)
 
@@ -103,6 +115,9 @@ class RLVPlant:
         self._dt_uniform = None
         self.applied = np.zeros(3)
         self._outputs = None
+        self._measured = None
+        if self.sensors_enabled:
+            sens.sensor_reset(self.sensor_state, self.sensor_coefficients, self.sensor_seed)
         unwrap_euler(self.x, self.euler)
         return self.outputs()
 
@@ -141,6 +156,7 @@ class RLVPlant:
         self.x[6:10] = q / np.linalg.norm(q)
         self.x[10:13] = w
         self._outputs = None
+        self._measured = None
         unwrap_euler(self.x, self.euler)
 
     def is_finite(self):
@@ -208,7 +224,7 @@ class RLVPlant:
         """
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
             raise PlantError(f'dt must be a positive finite number of seconds, got {dt!r}')
-        mc = self._clamped(torque)
+        mc = self._actuated(torque)
         status, altitude = fd.rk4_step(self.x, mc, self._time, float(dt), self.model,
                                        self.tables)
         if status == fd.STEP_OUT_OF_ATMOSPHERE:
@@ -216,7 +232,18 @@ class RLVPlant:
         if status == fd.STEP_NON_FINITE:
             raise self.non_finite_error()
         self.applied[:] = mc
+        if self.sensors_enabled:
+            sens.sensor_advance(self.sensor_state, self.sensor_coefficients, self.sensor_seed,
+                                self.step_index)
         self.advance_clock(dt)
+
+    def _actuated(self, torque):
+        """The torque applied over this step for the command ``torque`` (ndarray (3,)):
+        clamped, then the actuator's lag and rate limit (:mod:`.actuator`) unless ideal."""
+        mc = self._clamped(torque)
+        if self.actuator_ideal:
+            return mc
+        return act.actuator_output(self.applied, mc, self.actuator_coefficients)
 
     def advance_clock(self, dt):
         """After a step of ``dt``: next step index, time, Euler angles; outputs invalid."""
@@ -230,6 +257,7 @@ class RLVPlant:
             self._dt_uniform = None
             self._time = self._time + dt
         self._outputs = None
+        self._measured = None
         unwrap_euler(self.x, self.euler)
 
     def set_clock(self, step_index, dt):
@@ -241,10 +269,12 @@ class RLVPlant:
         self._dt_uniform = dt
         self._time = self.step_index * dt
         self._outputs = None
+        self._measured = None
 
     @property
     def applied_torque(self):
-        """Control torque applied over the last step (clamped) [N m], ndarray (3,)."""
+        """Control torque applied over the last step (clamped, through the actuator)
+        [N m], ndarray (3,)."""
         return self.applied.copy()
 
     def warm_up_step(self, dt):
@@ -253,6 +283,7 @@ class RLVPlant:
         A state outside the model (the run's first step will name it) is not an error here.
         """
         try:
+            self.measured_outputs()
             self.truth_lumped_terms((0.0, 0.0, 0.0))
             self.step((0.0, 0.0, 0.0), dt)
         except PlantError:
@@ -268,6 +299,21 @@ class RLVPlant:
                                  f'{self.atmosphere.range_error(out[O_ALTITUDE])}')
             self._outputs = outputs_from_vector(out, self.step_index, self._time)
         return self._outputs
+
+    def measured_outputs(self):
+        """What the flight software sees at the current step: `outputs` with the measured
+        attitude, body rates and Euler angles (:mod:`.sensors`); the other fields (the
+        guidance's navigation) are the truth. Sensors off: `outputs` itself."""
+        truth = self.outputs()
+        if not self.sensors_enabled:
+            return truth
+        if self._measured is None:
+            attitude, omega, euler = sens.measure(
+                truth.attitude, truth.angular_velocity, truth.euler_angles, self.sensor_state,
+                self.sensor_coefficients, self.sensor_seed, self.step_index)
+            self._measured = dataclasses.replace(truth, attitude=attitude,
+                                                 angular_velocity=omega, euler_angles=euler)
+        return self._measured
 
     def attitude_rate(self, torque=(0.0, 0.0, 0.0)):
         """Analytic ``dOmega/dt`` and ``domega/dt`` at the current state for ``torque``.
@@ -288,14 +334,15 @@ class RLVPlant:
 
         ``Df_true = dOmega/dt - R omega``; ``Dd_true = domega/dt - J0^-1 Phi J0 omega
         - J0^-1 M`` with M the clamped (applied) torque and J0 the nominal inertia
-        (:func:`rlv_dynamics.core.truth_terms.lumped_terms`).
+        (:func:`rlv_dynamics.core.truth_terms.lumped_terms`), M through the actuator as
+        `step` will apply it.
 
         Returns
         -------
         tuple of ndarray
             ``(df_true, dd_true)``, shape (3,) each.
         """
-        mc = self._clamped(torque)
+        mc = self._actuated(torque)
         return truth_at(self.x, self.euler, mc, self._time, self.model, self.tables)
 
 

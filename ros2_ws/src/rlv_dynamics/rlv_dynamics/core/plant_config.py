@@ -56,8 +56,30 @@ PARAMETER_DEFAULTS = {
     'disturbance.angular_frequency': list(DEFAULT_ANGULAR_FREQUENCY),  # rad/s
     'disturbance.phase': list(DEFAULT_PHASE),                          # rad
     'disturbance.bias': list(DEFAULT_BIAS),                            # N m
+    # Sensors (docs/realism.md); off = the flight software sees the truth (same bits).
+    'sensors.enabled': False,
+    'sensors.seed': 0,                       # noise realisation (counter-based draws)
+    'sensors.noise_scale': 1.0,              # multiplies every noise and bias sigma
+    'sensors.gyro.noise_density': 0.0,       # rad/s/sqrt(Hz) (angle random walk)
+    'sensors.gyro.bias_sigma': 0.0,          # rad/s, initial bias per run (1 sigma)
+    'sensors.gyro.bias_random_walk': 0.0,    # rad/s/sqrt(s), bias random walk
+    'sensors.gyro.quantization': 0.0,        # rad/s, rate output resolution (0 = none)
+    'sensors.navigation.attitude_noise': 0.0,       # rad, white error of alpha, beta, roll
+    'sensors.navigation.attitude_bias_sigma': 0.0,  # rad, Gauss-Markov error (stationary)
+    'sensors.navigation.correlation_time': 100.0,   # s, Gauss-Markov time constant
+    # Actuator between the torque command and the applied torque; 0 = ideal.
+    'actuator.time_constant': 0.0,           # s, first-order lag
+    'actuator.rate_limit': 0.0,              # N m/s per axis
 }
-NAMESPACES = ('initial.', 'earth.', 'aero.', 'atmosphere.', 'uncertainty.', 'disturbance.')
+NAMESPACES = ('initial.', 'earth.', 'aero.', 'atmosphere.', 'uncertainty.', 'disturbance.',
+              'sensors.', 'actuator.')
+# Sensor parameters that must be >= 0 (SensorConfig fields, key under sensors.).
+SENSOR_KEYS = (('noise_density', 'gyro.noise_density'), ('bias_sigma', 'gyro.bias_sigma'),
+               ('bias_random_walk', 'gyro.bias_random_walk'),
+               ('quantization', 'gyro.quantization'),
+               ('attitude_noise', 'navigation.attitude_noise'),
+               ('attitude_bias_sigma', 'navigation.attitude_bias_sigma'),
+               ('noise_scale', 'noise_scale'))
 PITCH_TRIM_MODES = ('', 'schedule', 'untrimmed', 'none')
 # Aerodynamic uncertainty factors: (AeroModel name, parameter key under uncertainty.).
 AERO_SCALE_KEYS = (('cl', 'cl_scale'), ('cd', 'cd_scale'), ('cy', 'cy_scale'),
@@ -71,6 +93,44 @@ def _number(p, key, positive=False):
 
 def _vector(p, key, positive=False):
     return param_values.vector3(p[key], f'rlv_plant.{key}', positive=positive)
+
+
+def _non_negative(p, key):
+    value = _number(p, key)
+    if value < 0.0:
+        raise ParamFileError(f'rlv_plant.{key} must be >= 0, got {value!r}')
+    return value
+
+
+def _seed(p):
+    value = p['sensors.seed']
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ParamFileError(f'rlv_plant.sensors.seed must be an integer, got {value!r}')
+    return value
+
+
+def _sensor_values(p):
+    """Keyword arguments of :class:`SensorConfig` from the merged flat block."""
+    values = {name: _non_negative(p, 'sensors.' + key) for name, key in SENSOR_KEYS}
+    return dict(enabled=bool(p['sensors.enabled']), seed=_seed(p),
+                correlation_time=_number(p, 'sensors.navigation.correlation_time',
+                                         positive=True), **values)
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorConfig:
+    """Sensor parameters (SI units, radians); docs/realism.md."""
+
+    enabled: bool = False
+    seed: int = 0
+    noise_scale: float = 1.0
+    noise_density: float = 0.0
+    bias_sigma: float = 0.0
+    bias_random_walk: float = 0.0
+    quantization: float = 0.0
+    attitude_noise: float = 0.0
+    attitude_bias_sigma: float = 0.0
+    correlation_time: float = 100.0
 
 
 def _config_values(params):
@@ -114,7 +174,10 @@ def _config_values(params):
         mass_scale=_number(p, 'uncertainty.mass_scale', positive=True),
         aero_scales=tuple((name, _number(p, 'uncertainty.' + key))
                           for name, key in AERO_SCALE_KEYS),
-        disturbance=disturbance)
+        disturbance=disturbance,
+        sensors=SensorConfig(**_sensor_values(p)),
+        actuator_time_constant=_non_negative(p, 'actuator.time_constant'),
+        actuator_rate_limit=_non_negative(p, 'actuator.rate_limit'))
 
 
 _DEFAULT = _config_values({})
@@ -151,6 +214,9 @@ class PlantConfig:
     mass_scale: float = _DEFAULT['mass_scale']
     aero_scales: tuple = _DEFAULT['aero_scales']
     disturbance: SinusoidalDisturbance = _DEFAULT['disturbance']
+    sensors: SensorConfig = _DEFAULT['sensors']
+    actuator_time_constant: float = _DEFAULT['actuator_time_constant']
+    actuator_rate_limit: float = _DEFAULT['actuator_rate_limit']
 
     @classmethod
     def from_params(cls, params=None):
