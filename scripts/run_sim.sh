@@ -2,7 +2,7 @@
 # Run the flight on the ROS 2 node graph (one process per node; lockstep by default).
 # Usage: scripts/run_sim.sh [--observer seso|steso] [--controller proposed|compared]
 #   [--scenario proposed|steso|compared] [--gains paper|theory] [--mode lockstep|realtime]
-#   [--duration S] [--params FILE] [--record BAG_DIR] [--no-record] [--summary FILE.json]
+#   [--duration S] [--profile paper|realistic] [--params FILE] [--record BAG_DIR] [--no-record] [--summary FILE.json]
 #   [--timeseries FILE.csv] [--composed]      (see docs/node-graph.md; --help for all)
 source "$(dirname "$0")/env.sh"
 rlv_ensure_setup

@@ -618,6 +618,9 @@ def build_parser():
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     parser.add_argument('--duration', type=float, default=None,
                         help='simulated time [s] (default %g)' % scenarios.DEFAULT_DURATION_S)
+    parser.add_argument('--profile', default=None,
+                        help='realism overlay on the parameter file: paper (default) or '
+                             'realistic (docs/realism.md)')
     parser.add_argument('--params', default=None, help='ROS 2 parameter file')
     parser.add_argument('--record', default=None, metavar='BAG_DIR',
                         help='record every topic into this rosbag2 directory')
@@ -675,7 +678,8 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         spec = scenarios.resolve(args.scenario, args.gains, args.observer, args.controller,
-                                 args.params, args.duration)
+                                 args.params, args.duration,
+                                 profile=args.profile)
         if not (args.stall_timeout > 0 and args.startup_timeout > 0):
             raise ValueError('--stall-timeout and --startup-timeout must be > 0')
         if args.clock_decimation is not None and args.clock_decimation < 1:

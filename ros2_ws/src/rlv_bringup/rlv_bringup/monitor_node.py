@@ -10,7 +10,7 @@ on stdout let the launcher show simulated time and the real-time factor.
 The row is exactly the reference loop's row (``closed_loop.ClosedLoop._row``): the same
 floats in the same columns, so the node graph can be compared with the reference at 1e-9.
 
-The monitor takes 17 messages per step, more than any other node: with the default codec
+The monitor takes 20 messages per step, more than any other node: with the default codec
 (``struct``) it subscribes with ``raw=True`` and reads the stamp and floats straight from the
 CDR bytes (`rlv_common.cdr`), no message objects; ``codec: rclpy`` deserialises as rclpy does
 (same rows bit for bit).
@@ -50,6 +50,9 @@ VECTOR_COLUMNS = {
     topics.EULER_ANGLES: tsc.EULER_COLUMNS,
     topics.FLIGHT_CONDITION: tsc.FLIGHT_CONDITION_COLUMNS,
     topics.FLIGHT_PATH: tsc.FLIGHT_PATH_COLUMNS,
+    topics.TRUE_ATTITUDE: tsc.TRUE_ATTITUDE_COLUMNS,
+    topics.TRUE_ANGULAR_VELOCITY: tsc.TRUE_RATE_COLUMNS,
+    topics.APPLIED_TORQUE: tsc.APPLIED_TORQUE_COLUMNS,
 }
 # The unsaturated torque is a diagnostic the controller may not provide (NaN allowed).
 NAN_ALLOWED = (topics.TORQUE_DEMAND,)

@@ -44,6 +44,9 @@ def build_parser():
     parser.add_argument('--controller', default=None, help='override: proposed or compared')
     parser.add_argument('--duration', type=float, default=None,
                         help='simulated time [s]; default %g' % scenarios.DEFAULT_DURATION_S)
+    parser.add_argument('--profile', default=None,
+                        help='realism overlay on the parameter file: paper (default) or '
+                             'realistic (docs/realism.md)')
     parser.add_argument('--params', default=None,
                         help='ROS 2 parameter file to use instead of the --gains file')
     parser.add_argument('--summary', default=None, help='write the summary JSON here')
@@ -127,7 +130,8 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         spec = scenarios.resolve(args.scenario, args.gains, args.observer, args.controller,
-                                 args.params, args.duration)
+                                 args.params, args.duration,
+                                 profile=args.profile)
     except (ValueError, OSError) as err:
         _error(str(err))
         return EXIT_BAD_INPUT

@@ -47,6 +47,9 @@ TORQUE_COMMAND = '/rlv/control/torque_command'
 TORQUE_DEMAND = '/rlv/control/torque_demand'
 OUTER_TRUTH = '/rlv/truth/outer_disturbance'
 INNER_TRUTH = '/rlv/truth/inner_disturbance'
+TRUE_ATTITUDE = '/rlv/truth/attitude'
+TRUE_ANGULAR_VELOCITY = '/rlv/truth/angular_velocity'
+APPLIED_TORQUE = '/rlv/truth/applied_torque'
 MONITOR_PROGRESS = '/rlv/monitor/progress'
 # The recorder's flow-control topic (latest /clock written): not under /rlv/, not recorded.
 RECORDER_PROGRESS = '/rlv_recorder/progress'
@@ -62,11 +65,12 @@ _CTRL = (OUTER_CONTROLLER,)
 TOPICS = (
     TopicInfo(CLOCK, 'rosgraph_msgs/msg/Clock', 'simulated time t_k = k dt', 's',
               PLANT, ()),
-    TopicInfo(ATTITUDE, VECTOR, 'Omega = (alpha, beta, gamma): angle of attack, sideslip, '
-              'Euler roll', 'rad', PLANT, (OUTER_OBSERVER, OUTER_CONTROLLER)),
-    TopicInfo(ANGULAR_VELOCITY, VECTOR, 'omega = (wx roll, wy yaw, wz pitch), body frame',
-              'rad/s', PLANT, (OUTER_OBSERVER, INNER_OBSERVER, INNER_CONTROLLER)),
-    TopicInfo(EULER_ANGLES, VECTOR, '(pitch phi, yaw psi, roll gamma) of B w.r.t. L',
+    TopicInfo(ATTITUDE, VECTOR, 'measured Omega = (alpha, beta, gamma): angle of attack, '
+              'sideslip, Euler roll', 'rad', PLANT, (OUTER_OBSERVER, OUTER_CONTROLLER)),
+    TopicInfo(ANGULAR_VELOCITY, VECTOR, 'measured omega = (wx roll, wy yaw, wz pitch), body '
+              'frame (gyros)', 'rad/s', PLANT,
+              (OUTER_OBSERVER, INNER_OBSERVER, INNER_CONTROLLER)),
+    TopicInfo(EULER_ANGLES, VECTOR, 'measured (pitch phi, yaw psi, roll gamma) of B w.r.t. L',
               'rad', PLANT, (OUTER_OBSERVER, OUTER_CONTROLLER)),
     TopicInfo(ODOMETRY, 'nav_msgs/msg/Odometry', 'launch-frame position, q_LB, body-frame '
               'velocity and rates (REP 105)', 'm, m/s, rad/s', PLANT, (GUIDANCE,)),
@@ -93,6 +97,11 @@ TOPICS = (
     TopicInfo(OUTER_TRUTH, VECTOR, 'Df_true = dOmega/dt - R omega', 'rad/s', PLANT, ()),
     TopicInfo(INNER_TRUTH, VECTOR, 'Dd_true = domega/dt - J0^-1 Phi J0 omega - J0^-1 M',
               'rad/s^2', PLANT, ()),
+    TopicInfo(TRUE_ATTITUDE, VECTOR, 'true Omega = (alpha, beta, gamma)', 'rad', PLANT, ()),
+    TopicInfo(TRUE_ANGULAR_VELOCITY, VECTOR, 'true omega = (wx, wy, wz), body frame', 'rad/s',
+              PLANT, ()),
+    TopicInfo(APPLIED_TORQUE, VECTOR, 'torque the actuator applies over the step (clamped, '
+              'lag, rate limit), body frame', 'N m', PLANT, ()),
     TopicInfo(MONITOR_PROGRESS, VECTOR, 'flow control: stamp = first step whose row is not '
               'complete yet; x = rows complete (every 20 rows)', 's, -', MONITOR, (PLANT,)),
 )

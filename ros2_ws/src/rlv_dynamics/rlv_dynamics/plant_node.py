@@ -1,8 +1,10 @@
 """Plant simulator node (``rlv_plant``): the 6-DOF truth model on the node graph.
 
 Lockstep (default, docs/node-graph.md): the plant owns simulated time. It publishes
-``/clock`` and the state of step k (stamped t_k = k dt), waits for the torque stamped t_k,
-publishes the truth lumped terms of step k, integrates to k+1 (RK4, torque held) and
+``/clock`` and the state of step k (stamped t_k = k dt: the measured attitude, rates and
+Euler angles on ``/rlv/state/*``, the truth on ``/rlv/truth/attitude`` and
+``angular_velocity``; docs/realism.md), waits for the torque stamped t_k, publishes the
+truth lumped terms and the applied torque of step k, integrates to k+1 (RK4, torque held) and
 publishes the next state. It starts only when every expected node is in the graph and every
 input of the pipeline has a publisher (and, when recorded, the launcher's start gate exists:
 the recorder has matched every publisher), within ``startup_timeout``, and it ends the run
@@ -145,7 +147,8 @@ class PlantNode(GraphNode):
         self._pubs = {name: self.create_publisher(vec, name, DATA_QOS) for name in (
             topics.ATTITUDE, topics.EULER_ANGLES, topics.ANGULAR_VELOCITY,
             topics.FLIGHT_CONDITION, topics.FLIGHT_PATH, topics.OUTER_TRUTH,
-            topics.INNER_TRUTH)}
+            topics.INNER_TRUTH, topics.TRUE_ATTITUDE, topics.TRUE_ANGULAR_VELOCITY,
+            topics.APPLIED_TORQUE)}
         self._pub_odom = self.create_publisher(Odometry, topics.ODOMETRY, DATA_QOS)
         self._pub_clock = self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS)
         self._msgs = {name: conv.make_vector_msg(conv.BODY_FRAME) for name in self._pubs}
@@ -208,30 +211,37 @@ class PlantNode(GraphNode):
         """Publish /clock and the state of step k (critical-path topics first)."""
         stamp = self.k * self.dt_ns
         out = self.plant.outputs()
+        measured = self.plant.measured_outputs()
         publish = self._publish_vector
-        publish(topics.ATTITUDE, stamp, out.attitude)
-        publish(topics.EULER_ANGLES, stamp, out.euler_angles)
-        publish(topics.ANGULAR_VELOCITY, stamp, out.angular_velocity)
+        publish(topics.ATTITUDE, stamp, measured.attitude)
+        publish(topics.EULER_ANGLES, stamp, measured.euler_angles)
+        publish(topics.ANGULAR_VELOCITY, stamp, measured.angular_velocity)
         if self._rt is not None:
             self._rt.state_published(self.k)
+        # The guidance's navigation (odometry, flight condition) is the truth
+        # (docs/realism.md sec. 2).
         self._pub_odom.publish(conv.fill_odometry(
             self._odom, stamp, out.position_L, out.orientation_q_LB, out.velocity_B,
             out.angular_velocity))
         publish(topics.FLIGHT_CONDITION, stamp, flight_condition(out))
         publish(topics.FLIGHT_PATH, stamp, flight_path(out))
+        publish(topics.TRUE_ATTITUDE, stamp, out.attitude)
+        publish(topics.TRUE_ANGULAR_VELOCITY, stamp, out.angular_velocity)
         if self.k % self.clock_every == 0:
             self._pub_clock.publish(conv.fill_clock(self._clock, stamp))
 
     def _integrate(self, torque):
-        """Truth terms of step k, RK4 to k+1; returns the truth pair (published after)."""
+        """Truth terms of step k, RK4 to k+1; returns the truth pair and the torque
+        applied over step k (published after)."""
         truth = self.plant.truth_lumped_terms(torque)
         self.plant.step(torque, self.dt)
-        return truth
+        return (*truth, self.plant.applied_torque)
 
     def _publish_truth(self, stamp, truth):
-        df_true, dd_true = truth
+        df_true, dd_true, applied = truth
         self._publish_vector(topics.OUTER_TRUTH, stamp, df_true)
         self._publish_vector(topics.INNER_TRUTH, stamp, dd_true)
+        self._publish_vector(topics.APPLIED_TORQUE, stamp, applied)
 
     def _on_torque(self, msg):
         try:

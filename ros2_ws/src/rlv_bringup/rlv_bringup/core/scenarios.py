@@ -45,6 +45,7 @@ from rlv_dynamics.core import vehicle as vehicle_mod
 from rlv_guidance.core import guidance as guidance_mod
 from rlv_observer.core import parameters as observer_parameters
 
+from rlv_bringup.core import profiles
 from rlv_bringup.core.closed_loop import make_observer
 
 PACKAGE = 'rlv_bringup'
@@ -116,6 +117,7 @@ class RunSpec:
     params: dict
     duration_s: float
     dt: float
+    profile: str = profiles.DEFAULT_PROFILE
 
     @property
     def steps(self):
@@ -141,6 +143,7 @@ class RunSpec:
             'torque_limit_Nm': self.torque_limit_Nm,
             'gamma_outer': _maybe_float(self.params['outer_controller'].get('gamma')),
             'gamma_inner': _maybe_float(self.params['inner_controller'].get('gamma')),
+            'profile': self.profile,
         }
 
 
@@ -271,11 +274,11 @@ def with_torque_limit(spec, limit):
                                        for a, m in zip(accel, old)]
     _check_acceleration_limits(params, spec.params_path)
     return RunSpec(spec.scenario, spec.observer, spec.law, spec.gains + '-limit',
-                   spec.params_path, params, spec.duration_s, spec.dt)
+                   spec.params_path, params, spec.duration_s, spec.dt, spec.profile)
 
 
 def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=None,
-            params_path=None, duration_s=None):
+            params_path=None, duration_s=None, profile=None):
     """Build the `RunSpec` of a run from the CLI choices.
 
     Parameters
@@ -292,6 +295,9 @@ def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=Non
         A ROS 2 parameter file to use instead of the named gain set.
     duration_s : float, optional
         Simulated duration [s] (default 500 s, the paper's re-entry).
+    profile : str, optional
+        ``paper`` (default: the file as it is) or ``realistic``: the overlay of
+        `rlv_bringup.core.profiles` applied on top of the file (docs/realism.md).
 
     Raises
     ------
@@ -319,7 +325,13 @@ def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=Non
         if gains is not None and gains not in GAIN_SETS:
             raise ScenarioError(f'unknown gain set {gains!r}; choose one of {sorted(GAIN_SETS)}')
         gains = 'custom' if gains is None else gains
-    blocks = params_mod.load_param_file(params_path)
+    profile = profiles.DEFAULT_PROFILE if profile is None else profile
+    try:
+        profiles.check_profile(profile)
+    except profiles.ProfileError as err:
+        raise ScenarioError(str(err)) from None
+    blocks = profiles.apply_profile(params_mod.load_param_file(params_path), profile,
+                                    config_dir())
     check_declared(blocks, params_path)
     params = with_declared_defaults(blocks)
     for block in ('outer_controller', 'inner_controller'):
@@ -333,4 +345,4 @@ def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=Non
     if not math.isfinite(duration_s) or duration_s < dt:
         raise ScenarioError(f'duration {duration_s!r} s must be finite and >= dt = {dt} s')
     return RunSpec(scenario, observer, law, gains, os.path.abspath(params_path), params,
-                   duration_s, dt)
+                   duration_s, dt, profile)

@@ -563,6 +563,13 @@ def _peak_flight(series):
     return peak
 
 
+def _truth_or_measured(timeseries, truth_columns, measured_columns):
+    """The truth columns when the series holds them (every row), else the measured ones."""
+    if all(timeseries.has_data(name) for name in truth_columns):
+        return truth_columns
+    return measured_columns
+
+
 def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
     """Summary dict of a run (schema in ``docs/summary-schema.md``).
 
@@ -597,11 +604,15 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
     duration = steps * dt
     deg = math.degrees(1.0)
 
-    attitude = timeseries.columns_array(tsc.ATTITUDE_COLUMNS)
+    # Tracking is judged on the physics: the true attitude and rates (equal to the measured
+    # ones with the sensors off; a series without the truth columns uses the measured).
+    attitude = timeseries.columns_array(_truth_or_measured(
+        timeseries, tsc.TRUE_ATTITUDE_COLUMNS, tsc.ATTITUDE_COLUMNS))
     command = timeseries.columns_array(tsc.COMMAND_COLUMNS)
     # Wrapped: the roll command is 180 deg and the measured roll may be reported as -180.
     attitude_error = wrap_angle(attitude - command)
-    rates = timeseries.columns_array(tsc.RATE_COLUMNS)
+    rates = timeseries.columns_array(_truth_or_measured(
+        timeseries, tsc.TRUE_RATE_COLUMNS, tsc.RATE_COLUMNS))
     rate_error = rates - timeseries.columns_array(tsc.RATE_COMMAND_COLUMNS)
     torque = timeseries.columns_array(tsc.TORQUE_COLUMNS)
     # |x| (finite samples) of each array once: every maximum and its time reduce these.

@@ -1,0 +1,78 @@
+"""Realism profiles: parameter overlays applied on top of a run's base parameter file.
+
+A profile is a ROS 2 parameter file under ``config/profiles/<name>.yaml`` holding only the
+keys it changes; `apply_profile` merges it key by key into the loaded base document
+(``{node: {flat key: value}}``, as `rlv_common.core.params.load_param_file` returns it), so
+the same base file flies ideal or realistic. ``paper`` is the base file itself (no
+overlay): the paper's nominal case, the default. The values of ``realistic`` and their
+sources are in docs/realism.md.
+"""
+import copy
+import os
+
+from rlv_common.core import params as params_mod
+
+PAPER = 'paper'
+PROFILES = (PAPER, 'realistic')
+DEFAULT_PROFILE = PAPER
+
+
+class ProfileError(ValueError):
+    """An unknown profile name (the message lists the valid ones)."""
+
+
+def profile_file(name, directory):
+    """Path of the overlay file of profile ``name`` under ``directory`` (None for paper)."""
+    check_profile(name)
+    if name == PAPER:
+        return None
+    return os.path.join(directory, 'profiles', f'{name}.yaml')
+
+
+def check_profile(name):
+    """Raise `ProfileError` unless ``name`` is a profile of `PROFILES`."""
+    if name not in PROFILES:
+        raise ProfileError(f'unknown profile {name!r}; choose one of {list(PROFILES)}')
+
+
+def merge_overlay(document, overlay):
+    """A copy of ``document`` with the overlay's keys set (both ``{node: {key: value}}``).
+
+    The overlay's ``/**`` keys apply to every node block, as in a parameter file.
+    """
+    merged = copy.deepcopy(document)
+    shared = overlay.get(params_mod.WILDCARD, {})
+    for name in set(merged) | set(overlay):
+        merged[name] = {**merged.get(name, {}), **shared, **overlay.get(name, {})}
+    return merged
+
+
+def apply_profile(params_document, name, directory=None):
+    """``params_document`` with the overlay of profile ``name`` applied (a new document).
+
+    Parameters
+    ----------
+    params_document : dict
+        ``{node: {flat key: value}}`` (a loaded parameter file, with or without the
+        declared defaults underneath).
+    name : str
+        One of `PROFILES`; ``paper`` returns an unchanged copy.
+    directory : str, optional
+        The config directory holding ``profiles/`` (default: the installed one,
+        `rlv_bringup.core.scenarios.config_dir`).
+
+    Raises
+    ------
+    ProfileError
+        Unknown profile name.
+    rlv_common.core.params.ParamFileError
+        An unreadable overlay file.
+    """
+    check_profile(name)
+    if name == PAPER:
+        return copy.deepcopy(params_document)
+    if directory is None:
+        from rlv_bringup.core.scenarios import config_dir
+        directory = config_dir()
+    overlay = params_mod.read_param_blocks(profile_file(name, directory))
+    return merge_overlay(params_document, overlay)
