@@ -198,9 +198,10 @@ def test_step_follows_the_architecture_order():
     log.clear()
     loop.step()
     assert log == [
-        'plant.outputs', 'guidance.command', 'outer_obs.disturbance_estimate',
-        'inner_obs.disturbance_estimate', 'ctrl_loops.outer_control_step',
-        'ctrl_loops.inner_control_step', 'plant.truth_lumped_terms',
+        'plant.outputs', 'plant.measured_outputs', 'guidance.command',
+        'outer_obs.disturbance_estimate', 'inner_obs.disturbance_estimate',
+        'ctrl_loops.outer_control_step', 'ctrl_loops.inner_control_step',
+        'plant.truth_lumped_terms',
         'obs_loops.outer_observer_update', 'obs_loops.inner_observer_update',
         'guidance.update', 'plant.step']
 

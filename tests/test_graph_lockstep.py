@@ -136,3 +136,15 @@ def test_composed_mode_equals_reference(tmp_path, ros_domain_id):
     assert code == 0, stderr
     assert summary['node_graph']['composed'] is True
     assert_same_series(series, reference('proposed', duration=2.0))
+
+
+def test_realistic_profile_lockstep_equals_reference(tmp_path, ros_domain_id):
+    """Sensors, actuator and mismatch on (--profile realistic): the plant node draws the same
+    counter-based noise as the reference, the truth topics fill the truth columns."""
+    code, stderr, series, summary, _ = run_graph(tmp_path, '--no-record', '--profile',
+                                                 'realistic', duration=2.0)
+    assert code == 0, stderr
+    ref = reference('proposed', duration=2.0, profile='realistic')
+    assert_same_series(series, ref)
+    assert summary['scenario']['profile'] == 'realistic'
+    assert np.max(np.abs(series['wx'] - series['wx_true'])) > 0.0

@@ -22,6 +22,7 @@ from rlv_bringup import reference
 from rlv_bringup.core import closed_loop, profiles, scenarios
 from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core import timeseries as tsc
+from rlv_common.core.params import ParamFileError
 from rlv_dynamics.core import actuator as act
 from rlv_dynamics.core import sensors as sens
 from rlv_dynamics.core.plant import PlantConfig, RLVPlant
@@ -261,7 +262,6 @@ def test_unknown_profile_is_exit_2_naming_the_valid_ones(capsys):
 
 
 def test_sensor_parameters_are_checked():
-    from rlv_common.core.params import ParamFileError
     with pytest.raises(ParamFileError, match='sensors.gyro.noise_density'):
         PlantConfig.from_params({'sensors.gyro.noise_density': -1.0})
     with pytest.raises(ParamFileError, match='sensors.seed'):

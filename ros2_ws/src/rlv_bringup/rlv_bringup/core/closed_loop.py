@@ -9,17 +9,18 @@ carry, and nothing else influences the flight software:
 
 .. code-block:: text
 
-    out_k          = plant.outputs()
+    truth_k        = plant.outputs()
+    out_k          = plant.measured_outputs()   # what the sensors give (docs/realism.md)
     Omega_d, dOd   = guidance.command
     Df_hat, Dd_hat = outer_observer.disturbance_estimate, inner_observer.disturbance_estimate
     omega_c, domc  = outer_control_step(outer_ctrl, out_k.attitude, out_k.euler_angles,
                                         Omega_d, dOd, Df_hat, dt)              # eq. (24)
     M              = inner_control_step(inner_ctrl, out_k.angular_velocity, omega_c,
                                         domc, Dd_hat, dt)                      # eq. (41)
-    truth_k        = plant.truth_lumped_terms(M)      # Delta f, Delta d of eq. (3)
+    lumped_k       = plant.truth_lumped_terms(M)      # Delta f, Delta d of eq. (3)
     outer_observer_update(...), inner_observer_update(...)                     # (5)/(15)/(42)
     guidance.update(mach, position_L, orientation_q_LB, velocity_B, dt)
-    plant.step(M, dt)                                                          # RK4, M held
+    plant.step(M, dt)                       # actuator (lag, rate limit), RK4, held
 
 The flight software is discrete-time at 1/dt = 100 Hz (forward Euler); the plant integrates
 the continuous truth model with RK4 over each step with the torque held (zero-order hold).
@@ -371,8 +372,9 @@ class ClosedLoop:
             steps, first, self.dt, self._bound, rows, record, plant.x, plant.euler,
             plant.model, plant.tables, plant.applied, plant.sensors_enabled,
             plant.sensor_state, plant.sensor_coefficients, plant.sensor_seed,
-            plant.actuator_ideal, plant.actuator_coefficients, guidance.state, guidance.filter.state,
-            guidance.filter.natural_frequency, guidance.config_vector, guidance.schedules,
+            plant.actuator_ideal, plant.actuator_coefficients, guidance.state,
+            guidance.filter.state, guidance.filter.natural_frequency, guidance.config_vector,
+            guidance.schedules,
             p.outer_obs.state, p.outer_obs.gains_vector, p.inner_obs.state,
             p.inner_obs.gains_vector, p.outer_ctrl.state, p.outer_ctrl.gains_vector,
             p.inner_ctrl.state, p.inner_ctrl.gains_vector, p.inertia)
@@ -424,9 +426,9 @@ _NAN9 = np.full(9, np.nan)
 @compiled
 def fly(steps, first_step, dt, bound, rows, record, x, euler, model, tables, applied,
         sensors_enabled, sensor_state, sensor_coefficients, sensor_seed, actuator_ideal,
-        actuator_coefficients, guidance_state, filter_state, natural_frequency, guidance_config, schedules,
-        outer_obs_state, outer_obs_gains, inner_obs_state, inner_obs_gains, outer_ctrl_state,
-        outer_ctrl_gains, inner_ctrl_state, inner_ctrl_gains, inertia):
+        actuator_coefficients, guidance_state, filter_state, natural_frequency, guidance_config,
+        schedules, outer_obs_state, outer_obs_gains, inner_obs_state, inner_obs_gains,
+        outer_ctrl_state, outer_ctrl_gains, inner_ctrl_state, inner_ctrl_gains, inertia):
     """Up to ``steps`` steps of `ClosedLoop.step`, compiled: ``(count, outcome, value)``.
 
     The order of docs/architecture.md on the parts' state vectors (updated in place), the

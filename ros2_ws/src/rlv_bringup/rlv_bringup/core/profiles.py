@@ -9,8 +9,12 @@ sources are in docs/realism.md.
 """
 import copy
 import os
+import sys
 
+from ament_index_python.packages import get_package_share_directory
 from rlv_common.core import params as params_mod
+
+PACKAGE = 'rlv_bringup'
 
 PAPER = 'paper'
 PROFILES = (PAPER, 'realistic')
@@ -19,6 +23,15 @@ DEFAULT_PROFILE = PAPER
 
 class ProfileError(ValueError):
     """An unknown profile name (the message lists the valid ones)."""
+
+
+def config_dir():
+    """Directory of the installed parameter files (``share/rlv_bringup/config``)."""
+    try:
+        share = get_package_share_directory(PACKAGE)
+    except Exception:  # noqa: BLE001 - no ament index: fall back to the venv's share/
+        share = os.path.join(sys.prefix, 'share', PACKAGE)
+    return os.path.join(share, 'config')
 
 
 def profile_file(name, directory):
@@ -59,7 +72,7 @@ def apply_profile(params_document, name, directory=None):
         One of `PROFILES`; ``paper`` returns an unchanged copy.
     directory : str, optional
         The config directory holding ``profiles/`` (default: the installed one,
-        `rlv_bringup.core.scenarios.config_dir`).
+        `config_dir`).
 
     Raises
     ------
@@ -71,8 +84,6 @@ def apply_profile(params_document, name, directory=None):
     check_profile(name)
     if name == PAPER:
         return copy.deepcopy(params_document)
-    if directory is None:
-        from rlv_bringup.core.scenarios import config_dir
-        directory = config_dir()
+    directory = config_dir() if directory is None else directory
     overlay = params_mod.read_param_blocks(profile_file(name, directory))
     return merge_overlay(params_document, overlay)

@@ -34,9 +34,7 @@ import copy
 import dataclasses
 import math
 import os
-import sys
 
-from ament_index_python.packages import get_package_share_directory
 from rlv_common.core import params as params_mod
 from rlv_controller.core import parameters as controller_parameters
 from rlv_controller.core import super_twisting
@@ -48,7 +46,7 @@ from rlv_observer.core import parameters as observer_parameters
 from rlv_bringup.core import profiles
 from rlv_bringup.core.closed_loop import make_observer
 
-PACKAGE = 'rlv_bringup'
+PACKAGE = profiles.PACKAGE
 OBSERVERS = ('seso', 'steso')
 LAWS = ('proposed', 'compared')
 DEFAULT_SCENARIO = 'proposed'
@@ -89,13 +87,7 @@ SCENARIOS = {
 GAIN_SETS = {'paper': 'paper.yaml', 'theory': 'theory.yaml', 'conditions': 'conditions.yaml'}
 
 
-def config_dir():
-    """Directory of the installed parameter files (``share/rlv_bringup/config``)."""
-    try:
-        share = get_package_share_directory(PACKAGE)
-    except Exception:  # noqa: BLE001 - no ament index: fall back to the venv's share/
-        share = os.path.join(sys.prefix, 'share', PACKAGE)
-    return os.path.join(share, 'config')
+config_dir = profiles.config_dir
 
 
 def gain_file(gains):
