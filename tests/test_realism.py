@@ -15,6 +15,8 @@
 """
 import math
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -60,6 +62,18 @@ def test_counter_draws_are_a_pure_function_of_seed_step_channel():
     assert abs(np.corrcoef(a, b)[0, 1]) < 5.0 / math.sqrt(n)
     # Negative and huge seeds are valid 64-bit words.
     assert sens.seed_word(-1) == np.uint64(2**64 - 1)
+
+
+def test_interpreted_draws_equal_the_compiled_ones():
+    """NUMBA_DISABLE_JIT=1 (the benchmark's base) draws the same bits, without warnings."""
+    cases = ((0, 0, 0), (123456789, 5, 3), (-7, 10**6, 17))
+    code = ('from rlv_dynamics.core import sensors as s; '
+            f'print([s.gaussian(s.seed_word(a), b, c).hex() for a, b, c in {cases!r}])')
+    out = subprocess.run([sys.executable, '-W', 'error', '-c', code], check=True, timeout=300,
+                         capture_output=True, text=True,
+                         env=dict(os.environ, NUMBA_DISABLE_JIT='1')).stdout
+    compiled = [sens.gaussian(sens.seed_word(a), b, c).hex() for a, b, c in cases]
+    assert out.strip() == repr(compiled)
 
 
 def _coefficients(**kwargs):

@@ -26,6 +26,7 @@ compiled (:mod:`rlv_common.core.jit`).
 """
 import math
 
+import numba
 import numpy as np
 from rlv_common.core.jit import compiled
 
@@ -60,6 +61,19 @@ def splitmix64(x):
     z = (z ^ (z >> _S30)) * _MIX1
     z = (z ^ (z >> _S27)) * _MIX2
     return z ^ (z >> _S31)
+
+
+def _splitmix64_integers(x):
+    """`splitmix64` on Python integers (the same bits): the interpreted source
+    (``NUMBA_DISABLE_JIT=1``) would warn on every wrapping NumPy uint64 multiply."""
+    z = (int(x) + int(_GOLDEN)) & _MASK64
+    z = ((z ^ (z >> 30)) * int(_MIX1)) & _MASK64
+    z = ((z ^ (z >> 27)) * int(_MIX2)) & _MASK64
+    return np.uint64(z ^ (z >> 31))
+
+
+if numba.config.DISABLE_JIT:
+    splitmix64 = _splitmix64_integers  # noqa: F811 - interpreted: exact integers
 
 
 @compiled
