@@ -14,12 +14,19 @@ import textwrap
 from rlv_bringup.core import summary as summary_mod
 
 from .results_tables import (
+    ATTITUDE_AXES,
     axis_of_max,
     detail_table,
     fmt,
+    fmt_signed,
     GAIN_ORDER,
+    large_manoeuvre_max,
+    later_manoeuvres_max,
     observer_table,
+    origin_table,
+    overshoot_table,
     PAPER,
+    PAPER_LARGE_MANOEUVRE_S,
     SCENARIO_ORDER,
     sensitivity_table,
     table4,
@@ -71,6 +78,121 @@ def _p_sideslip(template, prop):
     return _fill(template, 'sideslip',
                  beta_whole=fmt(prop['max_abs_attitude_error_deg']['beta']),
                  beta_after=fmt(prop['max_abs_attitude_error_after_convergence_deg']['beta']))
+
+
+def _origin_word(origin):
+    return 'n/a' if origin is None else origin.replace('_', ' ')
+
+
+def _table4_origins(template, summaries):
+    """Where the measured Table 4 maxima come from, over every scheme."""
+    timed = [(summary.get('peak_origin') or {}).get('max_abs_attitude_error') or {}
+             for summary in summaries.values()]
+    origins = [(block.get('origin') or {}).get(axis) for block in timed for axis in ATTITUDE_AXES]
+    at_start = [axis for axis in ATTITUDE_AXES
+                if all((block.get('t_s') or {}).get(axis) == 0.0 for block in timed)]
+    if origins and all(origin == 'initial_transient' for origin in origins):
+        initial = (_phrase(template, 'initial_condition', axes=', '.join(at_start))
+                   if at_start else '')
+        return _phrase(template, 'all_from_transient', initial_condition=initial)
+    counts = {}
+    for origin in origins:
+        counts[_origin_word(origin)] = counts.get(_origin_word(origin), 0) + 1
+    split = ', '.join(f'{n} from {word}' for word, n in sorted(counts.items()))
+    return _phrase(template, 'mixed_origins', count=len(origins), split=split)
+
+
+def _overshoot_phrase(template, summary, axis):
+    overshoot = summary['attitude_overshoot']
+    block = overshoot[axis]
+    if block['first_peak_deg'] is None:
+        return _phrase(template, 'overshoot_inside_band', axis=axis,
+                       band=fmt(overshoot['band_deg']))
+    if block['overshoot_t_s'] is None:
+        return _phrase(template, 'overshoot_no_crossing', axis=axis,
+                       first_peak=fmt_signed(block['first_peak_deg']),
+                       settled=fmt(block['settling_time_s']))
+    return _phrase(template, 'overshoot_crossing', axis=axis,
+                   first_peak=fmt_signed(block['first_peak_deg']),
+                   crossing=fmt(block['first_zero_crossing_s']),
+                   overshoot=fmt_signed(block['overshoot_deg']),
+                   overshoot_t=fmt(block['overshoot_t_s']),
+                   ratio=f"{100 * block['overshoot_ratio']:.0f} %",
+                   settled=fmt(block['settling_time_s']))
+
+
+def _table4_shape(template, summary):
+    """Which Table 4 maxima are the first peak (hiding the overshoot) or the overshoot."""
+    whole = summary['max_abs_attitude_error_deg']
+    peak_axes, hidden, overshoot_axes = [], [], []
+    for axis in ATTITUDE_AXES:
+        block = summary['attitude_overshoot'][axis]
+        if block['overshoot_t_s'] is None or whole[axis] is None:
+            continue
+        if whole[axis] == abs(block['first_peak_deg']):
+            peak_axes.append(axis)
+            hidden.append(f"{axis} {fmt_signed(block['overshoot_deg'])} deg")
+        elif whole[axis] == abs(block['overshoot_deg']):
+            overshoot_axes.append(axis)
+    if not peak_axes and not overshoot_axes:
+        return _phrase(template, 'table4_shape_none')
+    return _phrase(template, 'table4_shape', peak_axes=', '.join(peak_axes) or 'no axis',
+                   hidden=', '.join(hidden) or 'none',
+                   overshoot_axes=', '.join(overshoot_axes) or 'no axis')
+
+
+def _triple(values):
+    return ', '.join(fmt(values.get(axis)) for axis in ATTITUDE_AXES)
+
+
+def _ratio(paper, measured):
+    return fmt(paper / measured) if measured else 'n/a'
+
+
+def _paper_relation(template, summary, large):
+    """Per axis where the paper's proposed Table 4 figure sits in this run's split."""
+    whole = summary['max_abs_attitude_error_deg']
+    after = summary['max_abs_attitude_error_after_convergence_deg']
+    parts = []
+    for axis in ATTITUDE_AXES:
+        paper = PAPER['proposed'][axis]
+        values = dict(axis=axis, paper=fmt(paper), whole=fmt(whole[axis]),
+                      after=fmt(after[axis]), ratio=_ratio(paper, large['max'][axis]))
+        if whole[axis] is not None and paper > whole[axis]:
+            parts.append(_phrase(template, 'paper_above_whole', **values))
+        elif after[axis] is not None and paper > after[axis]:
+            parts.append(_phrase(template, 'paper_between', **values))
+        else:
+            parts.append(_phrase(template, 'paper_below_after', **values))
+    return '; '.join(parts)
+
+
+def _p_transients(template, prop):
+    """The origins of proposed / paper's Table 4 maxima, its overshoots, the manoeuvres."""
+    origin = prop['peak_origin']
+    timed = origin['max_abs_attitude_error']
+    manoeuvre = origin['max_abs_attitude_error_by_origin_deg']['manoeuvre']
+    end = origin['attitude_transient_end_s']
+    tail_axes = [axis for axis in ATTITUDE_AXES
+                 if end is not None and manoeuvre['t_s'][axis] == end]
+    tail = (_phrase(template, 'transient_tail', axes=', '.join(tail_axes), end=fmt(end))
+            if tail_axes else '')
+    large, later = large_manoeuvre_max(prop), later_manoeuvres_max(prop)
+    return _fill(
+        template, 'transients',
+        max_t=_triple(timed['t_s']),
+        max_origins=', '.join(_origin_word(timed['origin'][axis]) for axis in ATTITUDE_AXES),
+        overshoots='; '.join(_overshoot_phrase(template, prop, axis) for axis in ATTITUDE_AXES),
+        table4_shape=_table4_shape(template, prop),
+        manoeuvre=_triple(manoeuvre['max']), manoeuvre_t=_triple(manoeuvre['t_s']), tail=tail,
+        large_manoeuvre=_large_manoeuvre_label(), large=_triple(large['max']),
+        large_t=_triple(large['t_s']), later=_triple(later['max']),
+        paper=', '.join(fmt(PAPER['proposed'][axis]) for axis in ATTITUDE_AXES),
+        paper_relation=_paper_relation(template, prop, large))
+
+
+def _large_manoeuvre_label():
+    return '-'.join(f'{bound:g}' for bound in PAPER_LARGE_MANOEUVRE_S)
 
 
 def _chatter_phrase(template, step, worst_limit):
@@ -197,7 +319,8 @@ def _reflow(bullet):
 
 def _discussion(template, summaries, sensitivity, same_by_gains):
     prop = summaries[('proposed', 'paper')]
-    bullets = [_p_sideslip(template, prop), _p_torque(template, prop),
+    bullets = [_p_sideslip(template, prop), _p_transients(template, prop),
+               _p_torque(template, prop),
                _p_sensitivity(template, sensitivity, prop), _p_theory(template, summaries),
                _p_compared(template, summaries), _p_convergence(template, prop),
                _p_peak_rates(template, prop), _p_observers(template, same_by_gains),
@@ -228,7 +351,13 @@ def write_report(out_dir, summaries, sensitivity, duration, same_by_gains, templ
     text = _fill(
         template, 'report', now=now, python_version=platform.python_version(),
         machine=platform.machine(), run_count=len(summaries) + len(sensitivity),
-        duration=f'{duration:g}', table4=table4(summaries), detail_table=detail_table(summaries),
+        duration=f'{duration:g}', table4=table4(summaries),
+        attitude_end=fmt(prop['peak_origin']['attitude_transient_end_s']),
+        table4_origins=_table4_origins(template, summaries),
+        band=fmt(prop['attitude_overshoot']['band_deg']),
+        hold=fmt(prop['attitude_overshoot']['hold_s']),
+        overshoot_table=overshoot_table(summaries), large_manoeuvre=_large_manoeuvre_label(),
+        origin_table=origin_table(summaries), detail_table=detail_table(summaries),
         shipped_limit=fmt(prop['torque']['limit_Nm']['y']),
         sensitivity_table=sensitivity_table(sensitivity, prop),
         observer_table=observer_table(same_by_gains),

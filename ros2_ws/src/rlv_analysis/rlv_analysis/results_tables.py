@@ -1,7 +1,9 @@
 """Markdown tables of docs/results.md from the run summaries, beside the paper's figures.
 
 Every cell is read from a summary (`rlv_bringup.core.summary`); the paper's figures
-(`PAPER`) are shown beside them, never used in a computation.
+(`PAPER`) are shown beside them, never used in a computation. The one exception is the
+interval of the paper's large manoeuvre (`PAPER_LARGE_MANOEUVRE_S`), which selects the
+manoeuvre windows of the summary that belong to it.
 """
 
 PAPER = {  # Mu et al. 2019: Table 4 and the text of Sec. V around Figs. 5-9
@@ -12,7 +14,11 @@ PAPER = {  # Mu et al. 2019: Table 4 and the text of Sec. V around Figs. 5-9
     'peak_rates_deg_s': {'wx': -24.18, 'wy': 2.504, 'wz': 4.859},
     'max_torque_Nm': 4.0e5,
 }
+# Mu et al. 2019 Sec. V: the large attitude manoeuvre between 77 s and 150 s (the shipped
+# guidance flies it, docs/guidance.md); the summary's manoeuvre windows that overlap it.
+PAPER_LARGE_MANOEUVRE_S = (77.0, 150.0)
 SCENARIO_ORDER = ('proposed', 'steso', 'compared')
+ATTITUDE_AXES = ('alpha', 'beta', 'gamma')
 GAIN_ORDER = ('paper', 'theory')
 
 
@@ -29,17 +35,146 @@ def fmt(value, digits=3):
     return f'{value:.{digits}g}' if magnitude < 1 else f'{value:.{digits + 1}g}'
 
 
+def origin_cell(timed, axis):
+    """``origin (t s)`` of one maximum from a `peak_origin` entry (``{'t_s', 'origin'}``)."""
+    origin = ((timed or {}).get('origin') or {}).get(axis)
+    when = ((timed or {}).get('t_s') or {}).get(axis)
+    if origin is None:
+        return 'n/a'
+    return f"{origin.replace('_', ' ')} ({fmt(when)} s)" if when is not None else origin
+
+
+def _peak_origin(summary, key):
+    return (summary.get('peak_origin') or {}).get(key)
+
+
 def table4(summaries):
-    """Markdown Table 4: paper beside measured, both gain sets, three scenarios."""
+    """Markdown Table 4: paper beside measured, both gain sets, three scenarios; each
+    measured maximum followed by its origin and time (`peak_origin.max_abs_attitude_error`)."""
     lines = ['| axis | paper proposed | paper compared | '
-             + ' | '.join(f'{s} / {g}' for g in GAIN_ORDER for s in SCENARIO_ORDER) + ' |',
-             '|---|---|---|' + '---|' * (len(GAIN_ORDER) * len(SCENARIO_ORDER))]
-    for axis in ('alpha', 'beta', 'gamma'):
+             + ' | '.join(f'{s} / {g} | origin (t)' for g in GAIN_ORDER for s in SCENARIO_ORDER)
+             + ' |',
+             '|---|---|---|' + '---|---|' * (len(GAIN_ORDER) * len(SCENARIO_ORDER))]
+    for axis in ATTITUDE_AXES:
         cells = [axis, fmt(PAPER['proposed'][axis]), fmt(PAPER['compared'][axis])]
         for gains in GAIN_ORDER:
             for name in SCENARIO_ORDER:
-                cells.append(fmt(summaries[(name, gains)]['max_abs_attitude_error_deg'][axis]))
+                summary = summaries[(name, gains)]
+                cells.append(fmt(summary['max_abs_attitude_error_deg'][axis]))
+                cells.append(origin_cell(_peak_origin(summary, 'max_abs_attitude_error'),
+                                         axis))
         lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def fmt_signed(value):
+    """`fmt` with an explicit + on positive values (a signed overshoot)."""
+    text = fmt(value)
+    return '+' + text if value is not None and value > 0 else text
+
+
+def _overshoot_of(summary, axis):
+    return (summary.get('attitude_overshoot') or {}).get(axis) or {}
+
+
+def _overshoot_value(block):
+    """The signed overshoot, or why there is none (never left the band / never crossed)."""
+    if not block:
+        return None
+    if block.get('first_peak_deg') is None:
+        return 'none (never left the band)'
+    if block.get('overshoot_t_s') is None:
+        return 'none (no zero crossing)'
+    return f"{fmt_signed(block['overshoot_deg'])} ({fmt(block['overshoot_t_s'])} s)"
+
+
+def _percent(ratio):
+    return None if ratio is None else f'{100 * ratio:.0f} %'
+
+
+def overshoot_table(summaries):
+    """Per axis and scheme the shape of the initial transient (`attitude_overshoot`)."""
+    header = ('| axis | figure | '
+              + ' | '.join(f'{s} / {g}' for g in GAIN_ORDER for s in SCENARIO_ORDER) + ' |')
+    lines = [header, '|---|---|' + '---|' * (len(GAIN_ORDER) * len(SCENARIO_ORDER))]
+    rows = (('first peak, before the first zero crossing [deg]',
+             lambda b: fmt_signed(b.get('first_peak_deg'))),
+            ('first zero crossing [s]', lambda b: b.get('first_zero_crossing_s')),
+            ('overshoot after it [deg] (at t)', _overshoot_value),
+            ('overshoot / first peak', lambda b: _percent(b.get('overshoot_ratio'))),
+            ('settled: inside the band for the hold [s]', lambda b: b.get('settling_time_s')))
+    for axis in ATTITUDE_AXES:
+        for label, getter in rows:
+            cells = [axis, label]
+            for gains in GAIN_ORDER:
+                for name in SCENARIO_ORDER:
+                    block = _overshoot_of(summaries[(name, gains)], axis)
+                    cells.append(fmt(getter(block)) if block else 'n/a')
+            lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def _timed_max(entry, axis):
+    """``max (t s)`` of one `_masked_maxima` entry of the summary (``{'max', 't_s'}``)."""
+    value = ((entry or {}).get('max') or {}).get(axis)
+    when = ((entry or {}).get('t_s') or {}).get(axis)
+    return 'n/a' if value is None else f'{fmt(value)} ({fmt(when)} s)'
+
+
+def _overlaps(window, interval):
+    return window[0] <= interval[1] and window[1] >= interval[0]
+
+
+def windows_max(summary, select):
+    """``{'max': {axis}, 't_s': {axis}}``: the largest per-manoeuvre maximum after the
+    transient over the windows ``select(window)`` keeps (None where none has a sample)."""
+    origin = summary.get('peak_origin') or {}
+    pairs = [entry for window, entry in zip(origin.get('manoeuvre_windows_s') or [],
+                                            origin.get('max_abs_attitude_error_per_manoeuvre_deg')
+                                            or [])
+             if select(window)]
+    result = {'max': {}, 't_s': {}}
+    for axis in ATTITUDE_AXES:
+        best = max(((entry['max'][axis], entry['t_s'][axis]) for entry in pairs
+                    if entry['max'].get(axis) is not None), default=(None, None))
+        result['max'][axis], result['t_s'][axis] = best
+    return result
+
+
+def large_manoeuvre_max(summary):
+    """The per-axis maximum over the windows of the paper's 77-150 s manoeuvre."""
+    return windows_max(summary, lambda w: _overlaps(w, PAPER_LARGE_MANOEUVRE_S))
+
+
+def later_manoeuvres_max(summary):
+    """The per-axis maximum over the manoeuvre windows that start after the large one."""
+    return windows_max(summary, lambda w: w[0] > PAPER_LARGE_MANOEUVRE_S[1])
+
+
+def _paper_of(name, axis):
+    return fmt(PAPER[name][axis]) if name in PAPER else '-'
+
+
+def origin_table(summaries):
+    """Per scheme and axis the Table 4 maximum split by origin, the paper's figure beside."""
+    large = '-'.join(f'{bound:g}' for bound in PAPER_LARGE_MANOEUVRE_S)
+    lines = ['| scheme | axis | paper (Table 4) | whole run (Table 4) | initial transient | '
+             f'manoeuvre, after the transient | {large} s manoeuvre | later manoeuvres | '
+             'cruise |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for gains in GAIN_ORDER:
+        for name in SCENARIO_ORDER:
+            summary = summaries[(name, gains)]
+            by_origin = _peak_origin(summary, 'max_abs_attitude_error_by_origin_deg') or {}
+            for axis in ATTITUDE_AXES:
+                lines.append('| ' + ' | '.join([
+                    f'{name} / {gains}', axis, _paper_of(name, axis),
+                    fmt(summary['max_abs_attitude_error_deg'][axis]),
+                    _timed_max(by_origin.get('initial_transient'), axis),
+                    _timed_max(by_origin.get('manoeuvre'), axis),
+                    _timed_max(large_manoeuvre_max(summary), axis),
+                    _timed_max(later_manoeuvres_max(summary), axis),
+                    _timed_max(by_origin.get('cruise'), axis)]) + ' |')
     return '\n'.join(lines)
 
 
@@ -72,10 +207,12 @@ def detail_table(summaries):
     lines = [header, '|---|---|' + '---|' * (len(GAIN_ORDER) * len(SCENARIO_ORDER))]
     add = lines.append
     add(_row('status', lambda s: s['status'], summaries))
-    for axis in ('alpha', 'beta', 'gamma'):
+    for axis in ATTITUDE_AXES:
         add(_row(f'max abs error after convergence, {axis} [deg]',
                  lambda s, a=axis: s['max_abs_attitude_error_after_convergence_deg'][a],
                  summaries))
+        add(_row(f'origin (t) of that maximum, {axis}', lambda s, a=axis: origin_cell(
+            _peak_origin(s, 'max_abs_attitude_error_after_convergence'), a), summaries))
     add(_row('convergence outer [s]', lambda s: s['convergence_time_s']['outer'], summaries,
              fmt(PAPER['convergence_outer_s'])))
     add(_row('settled to end, outer [s]',
@@ -101,12 +238,16 @@ def detail_table(summaries):
     for axis in 'xyz':
         add(_row(f'max abs torque M_{axis} [N m]', lambda s, a=axis: s['max_abs_torque_Nm'][a],
                  summaries, '< ' + fmt(PAPER['max_torque_Nm'])))
+        add(_row(f'origin (t) of that maximum, M_{axis}', lambda s, a=axis: origin_cell(
+            _peak_origin(s, 'max_abs_torque'), a), summaries))
     for axis in 'xyz':
         add(_row(f'peak demand / limit, {axis}',
                  lambda s, a=axis: s['torque']['demand_over_limit'][a], summaries))
     for axis in 'xyz':
         add(_row(f'max abs M_{axis} after the transient [N m]',
                  lambda s, a=axis: s['torque']['max_abs_after_transient_Nm'][a], summaries))
+        add(_row(f'origin (t) of that maximum, M_{axis}', lambda s, a=axis: origin_cell(
+            _peak_origin(s, 'max_abs_torque_after_transient'), a), summaries))
     add(_row('max step change of M after the transient, worst axis [N m]',
              lambda s: worst(s['torque']['max_abs_step_change_after_transient_Nm']),
              summaries))
