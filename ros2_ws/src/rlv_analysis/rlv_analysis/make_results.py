@@ -11,7 +11,9 @@ the full flight, plus sensitivity runs of the proposed scenario with other actua
 open loop on the proposed flights (same-flight observer comparison), then writes:
 
 * ``docs/results.md``: Table 4 of Mu et al. (2019) side by side with the measured figures,
-  the convergence times, peak rates, torques (applied, demand, limit), observer errors;
+  each maximum with its origin and time (initial transient, manoeuvre, cruise), the overshoot
+  of each axis after its first zero crossing, Table 4 split by origin, the convergence
+  times, peak rates, torques (applied, demand, limit), observer errors;
 * ``docs/results/<scenario>_<gains>.json``: the summaries the tables are made of;
 * ``docs/figures/``: the figures of the proposed/paper run (Figs. 4-9 and the observers), the
   comparison of the three scenarios for each gain set, and the observers of the STESO runs.
