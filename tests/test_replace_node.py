@@ -51,7 +51,10 @@ def _run(run_dir, *options, repo_root):
     ('outer_controller', f'{sys.executable} -c "import sys; sys.exit(3)"', 'exited with code 3'),
     ('outer_observer', f'{sys.executable} -c "import time; time.sleep(600)"',
      'start-up timed out'),
-    ('inner_observer', f'{sys.executable} -c {shlex.quote(SILENT_NODE)}', 'no complete'),
+    # Which node's watchdog fires first is a race; the monitor's rows name the silent one.
+    ('inner_observer', f'{sys.executable} -c {shlex.quote(SILENT_NODE)}',
+     'the first missing output in the data flow of the step is '
+     '/rlv/observer/inner/estimate of node inner_observer'),
 ], ids=['dies', 'never-comes-up', 'never-publishes'])
 def test_failing_replacement_is_named_and_the_run_fails(tmp_path, ros_domain_id, repo_root,
                                                         node, command, why):

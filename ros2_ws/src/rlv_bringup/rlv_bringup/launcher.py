@@ -60,8 +60,8 @@ from rlv_common.node_main import EXIT_STALLED, PUBLISH_COUNTS_ENV
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
 import yaml
 
-from rlv_bringup import replacements
-from rlv_bringup.core import closed_loop, graph_nodes, scenarios, timeseries
+from rlv_bringup import monitor_node, replacements
+from rlv_bringup.core import closed_loop, graph_nodes, scenarios, stall_diagnosis, timeseries
 from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core.summary import overshoot_headline
 
@@ -750,11 +750,34 @@ def _execute(run, bag_dir):
                        + (f' (and {len(recording["differences"]) - 1} more topics)'
                           if len(recording['differences']) > 1 else ''))
     if run.failure:
-        run.failure = replacements.blame([run.failure, *run.other_failures],
+        stalled_at = diagnose_stall(rows_path, spec)
+        run.failure = replacements.blame([run.failure, *run.other_failures,
+                                          *([stalled_at] if stalled_at else [])],
                                          args.replacements)
+        if stalled_at and stalled_at not in run.failure:
+            run.failure += '; ' + stalled_at
         _error(run.failure)
         code = EXIT_RUN_FAILED
     return report(run, rows_path, latency_path, bag_dir, code, recording)
+
+
+def diagnose_stall(rows_path, spec):
+    """The node the graph waited for when it stopped short (`core.stall_diagnosis`), or None.
+
+    Read from the rows the monitor saved when it was stopped; None when the flight is
+    complete or the monitor saved nothing.
+    """
+    if not os.path.exists(rows_path):
+        return None
+    try:
+        rows = np.load(rows_path)
+    except (OSError, ValueError):
+        return None
+    columns = dict(monitor_node.VECTOR_COLUMNS)
+    columns[topics.ODOMETRY] = timeseries.POSITION_COLUMNS + timeseries.VELOCITY_COLUMNS
+    diagnosis = stall_diagnosis.first_missing_output(rows, columns, spec.steps,
+                                                     monitor_node.NAN_ALLOWED)
+    return stall_diagnosis.describe(diagnosis, spec.dt) if diagnosis else None
 
 
 def _announce(args, params_file):
