@@ -72,6 +72,18 @@ def test_optional_parts_follow_the_stored_files(out_dir):
     assert re.search(r'^- \*\*Trajectory', text, flags=re.M)
 
 
+def test_summaries_without_the_origins_are_refused_not_misreported(out_dir, capsys):
+    path = out_dir / 'results' / 'steso_theory.json'
+    old = json.loads(path.read_text(encoding='utf-8'))
+    old['schema_version'] = 1
+    del old['attitude_overshoot'], old['peak_origin']
+    path.write_text(json.dumps(old), encoding='utf-8')
+    assert results_report.report_from_json(str(out_dir)) == 1
+    assert not (out_dir / 'results.md').exists()
+    error = capsys.readouterr().err
+    assert 'steso_theory.json has summary schema 1' in error and error.count('\n') == 1
+
+
 def test_a_missing_value_is_an_error_not_a_blank():
     template = results_report.load_template('%% section s\nvalue ${x}\n')
     assert results_report._fill(template, 's', x='1') == 'value 1\n'

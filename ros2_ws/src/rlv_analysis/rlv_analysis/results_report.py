@@ -9,6 +9,7 @@ import importlib.resources
 import os
 import platform
 import string
+import sys
 import textwrap
 
 from rlv_bringup.core import summary as summary_mod
@@ -369,8 +370,21 @@ def write_report(out_dir, summaries, sensitivity, duration, same_by_gains, templ
         stream.write(text)
 
 
+# The first summary schema with `attitude_overshoot` and `peak_origin` (the origin columns).
+REPORT_SCHEMA_VERSION = 2
+
+
+def _too_old(summaries):
+    """The first stored summary older than `REPORT_SCHEMA_VERSION` as (label, version)."""
+    for label, summary in summaries:
+        version = summary.get('schema_version', 1)
+        if version < REPORT_SCHEMA_VERSION:
+            return label, version
+    return None
+
+
 def report_from_json(out_dir):
-    """Rebuild results.md from the stored summaries (no simulation)."""
+    """Rebuild results.md from the stored summaries (no simulation); 1 if one is too old."""
     results = os.path.join(out_dir, 'results')
     summaries = {(name, gains): summary_mod.read_summary(
         os.path.join(results, f'{name}_{gains}.json'))
@@ -378,6 +392,14 @@ def report_from_json(out_dir):
     sensitivity = {limit: summary_mod.read_summary(
         os.path.join(results, f'proposed_paper_limit_{limit:g}.json'))
         for limit in SENSITIVITY_LIMITS_NM}
+    old = _too_old([(f'{name}_{gains}.json', s) for (name, gains), s in summaries.items()]
+                   + [(f'proposed_paper_limit_{limit:g}.json', s)
+                      for limit, s in sensitivity.items()])
+    if old:
+        print(f'make_results: error: {os.path.join(results, old[0])} has summary schema '
+              f'{old[1]}, the report needs {REPORT_SCHEMA_VERSION} (overshoot and origin of '
+              'each maximum): rerun make_results without --report-only', file=sys.stderr)
+        return 1
     duration = summaries[('proposed', 'paper')]['scenario']['duration_s']
     same_by_gains = {}
     for gains in GAIN_ORDER:
