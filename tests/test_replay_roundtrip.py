@@ -141,13 +141,19 @@ def test_bad_input_ends_with_a_clear_message(tmp_path, ros_domain_id, original):
             'rlv_recorder.replay_node', cut, '--as-fast-as-possible'))
         recovered = group.start('recovered', python_module(
             'rlv_recorder.replay_node', cut, '--as-fast-as-possible', '--skip-damaged'))
-        for proc in (junk, missing, nothing, bits, truncated):
+        expect_unknown = group.start('expect_unknown', python_module(
+            'rlv_recorder.replay_node', original, '--expect-subscribers', '/rlv/nope=1'))
+        expect_bad = group.start('expect_bad', python_module(
+            'rlv_recorder.replay_node', original, '--expect-subscribers', '/rlv/state/attitude'))
+        for proc in (junk, missing, nothing, bits, truncated, expect_unknown, expect_bad):
             assert group.wait(proc, EVENT_TIMEOUT_S) == 2, group.logs()
         for proc in (skipping, recovered):
             assert group.wait(proc, EVENT_TIMEOUT_S) == 0, group.logs()
         assert 'not an MCAP file' in group.log(junk)
         assert 'no topic /rlv/nope' in group.log(missing)
         assert 'no bag at' in group.log(nothing)
+        assert '/rlv/nope is not replayed' in group.log(expect_unknown)
+        assert 'expected TOPIC=N' in group.log(expect_bad)
         for proc, name in ((bits, 'flipped_0.mcap'), (truncated, 'cut_0.mcap')):
             lines = group.log(proc).strip().splitlines()
             assert len(lines) == 1 and f'{name} is damaged: chunk ' in lines[0], lines
@@ -156,6 +162,22 @@ def test_bad_input_ends_with_a_clear_message(tmp_path, ros_domain_id, original):
         assert 'intact chunks' in group.log(skipping)
         assert 'intact chunks' in group.log(recovered)
     shutil.rmtree(cut)
+
+
+def test_replay_waits_for_the_expected_subscribers_of_each_topic(tmp_path, ros_domain_id,
+                                                                 original):
+    """One recorder listens; two subscribers are expected on one topic: the replay names it
+    and never publishes (a consumer joining after step 0 would miss it)."""
+    with ProcessGroup() as group:
+        start_recorder(group, tmp_path / 'copy')
+        replay = group.start('replay', python_module(
+            'rlv_recorder.replay_node', original, '--as-fast-as-possible',
+            '--wait-for-subscribers', 1, '--expect-subscribers', '/rlv/state/attitude=2',
+            '--wait-timeout', 5))
+        assert group.wait(replay, EVENT_TIMEOUT_S) == 4, group.logs()
+    log = group.log(replay)
+    assert 'too few subscribers' in log and '/rlv/state/attitude (1 of 2)' in log, log
+    assert 'replay: playing' not in log
 
 
 @pytest.mark.parametrize('signum, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])

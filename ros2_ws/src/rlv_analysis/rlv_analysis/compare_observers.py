@@ -50,6 +50,7 @@ import matplotlib
 import numpy as np
 from rlv_bringup.core import plots
 from rlv_bringup.core import summary as summary_mod
+from rlv_common import topics
 from rlv_recorder.core.bag_reader import BagError, BagReader
 import yaml
 
@@ -61,6 +62,8 @@ import matplotlib.pyplot as plt  # noqa: E402  (after the non-interactive backen
 
 SCENARIOS = ('proposed', 'steso', 'compared')
 NAMESPACES = {'seso': '/seso', 'steso': '/steso'}
+# Bound on one replayed step's answer; the first includes each observer's first callback.
+SYNC_TIMEOUT_S = 60.0
 INPUT_TOPICS = (
     '/rlv/state/attitude', '/rlv/state/angular_velocity', '/rlv/state/euler_angles',
     '/rlv/guidance/attitude_command', '/rlv/guidance/attitude_command_rate',
@@ -269,7 +272,8 @@ def replay_observers(out, source_bag, run_params, timeout, commands=None, startu
             sys.executable, '-m', 'rlv_recorder.replay_node', source_bag,
             '--topics', *INPUT_TOPICS, '--namespace', *namespaces.values(), '--clock',
             '--as-fast-as-possible', '--sync', *estimate_topics,
-            '--sync-on', '/rlv/state/attitude', '--wait-for-subscribers', '1'])
+            '--sync-on', '/rlv/state/attitude', '--sync-timeout', str(SYNC_TIMEOUT_S),
+            '--expect-subscribers', *expected_subscribers()])
         code = replay.wait(timeout=timeout)
         if code != 0:
             raise CompareError(f'replay exited with code {code} (log {work}/replay.log)')
@@ -284,6 +288,14 @@ def replay_observers(out, source_bag, run_params, timeout, commands=None, startu
         for _, proc in procs:
             _stop(proc)
     return bag
+
+
+def expected_subscribers():
+    """``TOPIC=N`` per replayed input: the observer nodes of the contract that subscribe to it
+    (in each namespace), so that the replay starts only once every observer is listening."""
+    observers = set(topics.OBSERVER_LOOPS)
+    return [f'{topic}={len(observers & set(topics.TOPIC_INFO[topic].subscribers))}'
+            for topic in INPUT_TOPICS]
 
 
 def _all_matched(path, topics, startup=None, started=0.0, namespaces=NAMESPACES):

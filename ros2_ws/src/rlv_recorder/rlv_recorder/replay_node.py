@@ -5,7 +5,8 @@ Usage (scripts/replay.sh)::
     python -m rlv_recorder.replay_node BAG [--rate R | --as-fast-as-possible] [--clock]
         [--skip-damaged] [--topics T ...] [--exclude T ...] [--loop] [--start-offset S]
         [--remap OLD:=NEW ...] [--namespace NS ...] [--sync TOPIC ...]
-        [--wait-for-subscribers N] [--delay S] [--ros-args ...]
+        [--wait-for-subscribers N] [--expect-subscribers TOPIC=N ...] [--delay S]
+        [--ros-args ...]
 
 - Timing: a message recorded at log time t is published at ``start + (t - t0) / R``
   (t0 = first replayed log time); ``--rate 0`` / ``--as-fast-as-possible`` does not wait.
@@ -28,6 +29,10 @@ Usage (scripts/replay.sh)::
   (e.g. the state topics: a lone guidance value of the step after the last state has no
   answer).
   ``--sync-timeout`` ends the replay with a message naming the silent topic.
+- ``--wait-for-subscribers N`` / ``--expect-subscribers TOPIC=N``: before the first message,
+  wait until every publisher (or each namespaced publisher of TOPIC) has that many
+  subscriptions, so that no consumer joins after the first step (a volatile topic would not
+  give it again).
 
 Exit status: 0 done, 2 unusable or damaged bag or bad arguments (message says which topic
 or why), 4 sync timeout, 130 SIGINT (Ctrl-C), 143 SIGTERM (no traceback).
@@ -76,18 +81,29 @@ class Interrupted(BaseException):
         self.code = 128 + signum
 
 
-def _raise_interrupted(signum, _frame):
-    # Later signals during the shutdown are ignored: the first one decides the exit status.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    raise Interrupted(signum)
+_received_signal = []  # the first SIGINT/SIGTERM, until `check_interrupted` raises it
+
+
+def _note_signal(signum, _frame):
+    # Raising here would unwind from wherever the main thread is, even half-way through an
+    # rclpy Task's constructor (its destructor then fails with a traceback): note the signal
+    # and let the loops raise it at their next check. The first signal decides the status.
+    if not _received_signal:
+        _received_signal.append(signum)
+
+
+def check_interrupted():
+    """Raise `Interrupted` if SIGINT/SIGTERM arrived (called by every loop of the replay)."""
+    if _received_signal:
+        raise Interrupted(_received_signal[0])
 
 
 def install_signal_handlers():
-    """SIGINT/SIGTERM raise `Interrupted` in the main thread (rclpy's own handlers are off,
-    so the context stays valid until our shutdown and no publish fails mid-way)."""
-    signal.signal(signal.SIGINT, _raise_interrupted)
-    signal.signal(signal.SIGTERM, _raise_interrupted)
+    """SIGINT/SIGTERM end the replay with `Interrupted` at the next check of a loop (rclpy's own
+    handlers are off, so the context stays valid until our shutdown and no publish fails
+    mid-way)."""
+    signal.signal(signal.SIGINT, _note_signal)
+    signal.signal(signal.SIGTERM, _note_signal)
 
 
 def qos_from_offers(offers, depth_floor=MIN_DEPTH):
@@ -165,6 +181,7 @@ def _any_type(node, topic):
         for name, types in node.get_topic_names_and_types():
             if name == topic and types:
                 return message_class(types[0])
+        check_interrupted()
         time.sleep(0.05)
     # Lazy: geometry_msgs takes 0.6 s to import, which --help and the bag checks (exit 2)
     # need not wait for.
@@ -179,6 +196,7 @@ def wait_for_sync(executor, player, log_time_ns, timeout_s):
         late = [t for t, s in player.sync_stamps.items() if s is None or s <= log_time_ns]
         if not late:
             return
+        check_interrupted()
         if time.monotonic() > deadline:
             raise SyncTimeout(
                 f'no message stamped after {log_time_ns / 1e9:.3f} s on {", ".join(late)} '
@@ -195,6 +213,7 @@ def play(reader, player, executor, args, topics):
     group_syncs = False  # does the group hold a --sync-on topic (i.e. expect an answer)?
     sync_on = set(args.sync_on or topics)
     for message in reader.messages(topics=topics, start_time=start_ns):
+        check_interrupted()
         if first is None:
             # The schedule starts at the first message (not before the bag's first read).
             first, wall_start = message.log_time, time.monotonic_ns()
@@ -243,6 +262,10 @@ def build_parser():
     parser.add_argument('--sync-timeout', type=float, default=10.0, metavar='S')
     parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
                         help='before playing, wait until every publisher has N subscriptions')
+    parser.add_argument('--expect-subscribers', nargs='+', default=[], metavar='TOPIC=N',
+                        help='before playing, wait until each namespaced publisher of the '
+                        'recorded TOPIC has N subscriptions (overrides --wait-for-subscribers '
+                        'for that topic)')
     parser.add_argument('--wait-timeout', type=float, default=20.0, metavar='S')
     parser.add_argument('--delay', type=float, default=0.0, metavar='S')
     parser.add_argument('--ack-timeout', type=float, default=10.0, metavar='S',
@@ -251,15 +274,35 @@ def build_parser():
     return parser
 
 
-def _wait_subscribers(executor, player, count, timeout_s):
+def _wait_subscribers(executor, player, count, timeout_s, expected=None):
+    """Spin until every publisher has ``count`` subscriptions, or for the recorded topics of
+    ``expected`` (topic -> count) that many on each of its (namespaced) publishers."""
     deadline = time.monotonic() + timeout_s
-    pubs = [p for group in player.publishers_by_topic.values() for p in group]
-    while any(p.get_subscription_count() < count for p in pubs):
+    wanted = [(p, (expected or {}).get(topic, count))
+              for topic, group in player.publishers_by_topic.items() for p in group]
+
+    def short():
+        return sorted(f'{p.topic_name} ({p.get_subscription_count()} of {n})'
+                      for p, n in wanted if p.get_subscription_count() < n)
+    while short():
+        check_interrupted()
         if time.monotonic() > deadline:
-            short = sorted({p.topic_name for p in pubs if p.get_subscription_count() < count})
-            raise SyncTimeout(f'fewer than {count} subscriber(s) on {", ".join(short)} '
-                              f'after {timeout_s} s')
+            raise SyncTimeout(f'too few subscribers after {timeout_s} s on '
+                              f'{", ".join(short())}')
         executor.spin_once(timeout_sec=0.05)
+
+
+def parse_expected_subscribers(items, topics):
+    """``TOPIC=N`` words of ``--expect-subscribers`` -> {topic: N}; ValueError naming a bad one."""
+    expected = {}
+    for item in items or ():
+        topic, sep, count = item.rpartition('=')
+        if not sep or not count.isdigit():
+            raise ValueError(f'--expect-subscribers {item!r}: expected TOPIC=N')
+        if topic not in topics:
+            raise ValueError(f'--expect-subscribers {item!r}: {topic} is not replayed')
+        expected[topic] = int(count)
+    return expected
 
 
 def prepare(args):
@@ -310,6 +353,7 @@ def run(args, ros_args):
     """Open, check and replay; returns the exit status (`Interrupted` passes through)."""
     try:
         reader, topics, remaps, namespaces = prepare(args)
+        expected = parse_expected_subscribers(args.expect_subscribers, topics)
     except (bag_reader.BagError, ValueError) as exc:
         print(f'replay: error: {exc}', file=sys.stderr)
         return 2
@@ -322,19 +366,23 @@ def run(args, ros_args):
     try:
         player = Player(reader, topics, remaps, namespaces, args.clock, args.sync)
         executor.add_node(player)
-        if args.wait_for_subscribers:
-            _wait_subscribers(executor, player, args.wait_for_subscribers, args.wait_timeout)
+        if args.wait_for_subscribers or expected:
+            _wait_subscribers(executor, player, args.wait_for_subscribers, args.wait_timeout,
+                              expected)
         if args.delay > 0:
             time.sleep(args.delay)
+            check_interrupted()
         print(f'replay: playing {len(topics)} topics from {args.bag}', flush=True)
         while True:
             play(reader, player, executor, args, topics)
             if not args.loop:
                 break
+            check_interrupted()
         # Reliable publishers: let the subscribers take the tail before the node goes.
         for group in player.publishers_by_topic.values():
             for pub in group:
                 pub.wait_for_all_acked(Duration(seconds=args.ack_timeout))
+        check_interrupted()
         clock = f' and {player.clocks_published} /clock messages of its own (--clock)' \
             if player.clock_pub is not None else ''
         print(f'replay: published {player.published} messages from {args.bag}{clock}',
