@@ -5,7 +5,11 @@ import math
 from rlv_common.core import param_values
 from rlv_common.core.params import ParamFileError, require_number
 
-from .inputs import check_discretization, check_law, ControllerInputError, DISCRETIZATIONS, LAWS
+from .inputs import (check_discretization, check_law, ControllerInputError, DISCRETIZATIONS,
+                     LAWS, RATE_COMMAND_DERIVATIVES, SHAPINGS)
+from .levant import levant_gains
+from .parameters import OUTER_CONTROLLER_DEFAULTS
+from .second_order_filter import check_filter
 
 GAIN_KEYS = ('k', 'k1', 'k2', 'k3', 'k4', 'gamma', 'epsilon')
 NO_LIMIT = (math.inf, math.inf, math.inf)
@@ -15,6 +19,11 @@ NO_LIMIT = (math.inf, math.inf, math.inf)
 # oscillation on |z| = 1). The inner loop acts on the plant without delay: h = dt.
 OUTER_IMPLICIT_HORIZON = 4.0
 INNER_IMPLICIT_HORIZON = 1.0
+# Codes of rate_command_derivative in the compiled outer law (outer_law.G_DERIVATIVE).
+DERIVATIVE_CODES = {name: float(code) for code, name in enumerate(RATE_COMMAND_DERIVATIVES)}
+# Outer variant keys: (name, what) of the choices, the positive numbers.
+OUTER_VARIANT_NUMBERS = ('command_filter_frequency', 'command_filter_damping',
+                         'levant_lipschitz', 'reference_frequency', 'reference_damping')
 
 
 def _gain_values(params, where):
@@ -49,6 +58,37 @@ def _horizon_param(params, where, default):
     return require_number(params, 'implicit_horizon', minimum=1.0, where=where)
 
 
+def _check_outer_variants(gains):
+    """The outer variant choices and their parameters (positive finite numbers)."""
+    name = type(gains).__name__
+    for key, choices in (('rate_command_derivative', RATE_COMMAND_DERIVATIVES),
+                         ('shaping', SHAPINGS)):
+        if getattr(gains, key) not in choices:
+            raise ControllerInputError(f'{name}.{key}: unknown {getattr(gains, key)!r}; '
+                                       f'expected one of {choices}')
+    for key in OUTER_VARIANT_NUMBERS:
+        require_number({key: getattr(gains, key)}, key, strictly_positive=True, where=name)
+    check_filter(gains.command_filter_frequency, gains.command_filter_damping, name)
+    check_filter(gains.reference_frequency, gains.reference_damping, name)
+    levant_gains(gains.levant_lipschitz)
+
+
+def _outer_variant_values(params, where):
+    """The outer variant keys of a parameter block, each defaulted as declared."""
+    values = {
+        'rate_command_derivative': _choice(
+            params, 'rate_command_derivative', where,
+            OUTER_CONTROLLER_DEFAULTS['rate_command_derivative'], RATE_COMMAND_DERIVATIVES,
+            'rate-command derivative'),
+        'shaping': _choice(params, 'shaping', where, OUTER_CONTROLLER_DEFAULTS['shaping'],
+                           SHAPINGS, 'outer-loop shaping'),
+    }
+    for key in OUTER_VARIANT_NUMBERS:
+        values[key] = (require_number(params, key, strictly_positive=True, where=where)
+                       if key in params else OUTER_CONTROLLER_DEFAULTS[key])
+    return values
+
+
 def _bool_param(params, key, where, default):
     return param_values.boolean(params.get(key, default), f'{where}.{key}')
 
@@ -76,12 +116,18 @@ def _set_vector(gains, key, allow_inf=False):
 class OuterControllerGains:
     """Gains of eqs. (21)/(24): k_Omega, k_Omega1..4, gamma_Omega, boundary layer epsilon [rad].
 
-    ``law`` is 'proposed' (eq. 24) or 'compared' (compared.py); ``discretization``
+    ``law`` is 'proposed' (eq. 24), 'compared' (compared.py) or 'linear' (``k`` the
+    proportional gain, the super-twisting terms removed); ``discretization``
     'implicit' (default) or 'explicit', ``implicit_horizon`` its step in units of dt.
     ``rate_limit`` [rad/s] and ``acceleration_limit``
     [rad/s^2] (per body axis, ``inf`` = none, the defaults) bound omega_c and its
     step-to-step change; ``anti_windup`` conditionally integrates chi and the surface
-    integral while a limit is active.
+    integral while a limit is active. ``rate_command_derivative`` (backward_difference,
+    command_filter with ``command_filter_frequency`` [rad/s] and ``_damping``, levant with
+    ``levant_lipschitz`` [rad/s^3]) and ``shaping`` (acceleration_limit, none,
+    shaped_reference with ``reference_frequency`` [rad/s] and ``_damping``) select the
+    variants of docs/controllers.md; the acceleration limit acts only with
+    ``shaping: acceleration_limit``.
     """
 
     k: float
@@ -97,9 +143,17 @@ class OuterControllerGains:
     acceleration_limit: tuple = NO_LIMIT
     anti_windup: bool = True
     implicit_horizon: float = OUTER_IMPLICIT_HORIZON
+    rate_command_derivative: str = OUTER_CONTROLLER_DEFAULTS['rate_command_derivative']
+    command_filter_frequency: float = OUTER_CONTROLLER_DEFAULTS['command_filter_frequency']
+    command_filter_damping: float = OUTER_CONTROLLER_DEFAULTS['command_filter_damping']
+    levant_lipschitz: float = OUTER_CONTROLLER_DEFAULTS['levant_lipschitz']
+    shaping: str = OUTER_CONTROLLER_DEFAULTS['shaping']
+    reference_frequency: float = OUTER_CONTROLLER_DEFAULTS['reference_frequency']
+    reference_damping: float = OUTER_CONTROLLER_DEFAULTS['reference_damping']
 
     def __post_init__(self):
         _check_gains(self)
+        _check_outer_variants(self)
         _set_vector(self, 'rate_limit', allow_inf=True)
         _set_vector(self, 'acceleration_limit', allow_inf=True)
 
@@ -118,6 +172,7 @@ class OuterControllerGains:
                    acceleration_limit=_optional_limit(params, 'acceleration_limit', where),
                    anti_windup=_bool_param(params, 'anti_windup', where, True),
                    implicit_horizon=_horizon_param(params, where, OUTER_IMPLICIT_HORIZON),
+                   **_outer_variant_values(params, where),
                    **_gain_values(params, where))
 
 

@@ -1,4 +1,4 @@
-"""Inner (rate) loop: the torque M of eq. (41) corrected, or the compared law.
+"""Inner (rate) loop: the torque M of eq. (41) corrected, the compared law, or the linear law.
 
 With ``e_w = omega - omega_c``, (39), (40) and (23) give (docs/errata.md, eq. 41)
 
@@ -7,6 +7,9 @@ With ``e_w = omega - omega_c``, (39), (40) and (23) give (docs/errata.md, eq. 41
     M = J_0\\left[-J_0^{-1}\\Phi J_0\\omega + \\dot\\omega_c
         - k_\\omega\\mathrm{sn}^\\gamma(e_w) - k_{\\omega1}\\frac{s_w}{\\|s_w\\|^{1/2}}
         - k_{\\omega2}s_w - \\widehat{\\Delta d} + \\chi_w\\right]
+
+The linear law (``law: linear``) removes the super-twisting terms:
+``M = J0 [-J0^-1 Phi J0 omega + d omega_c/dt - k_w e_w - Dd_hat]``.
 
 saturated per axis at ``torque_limit``; with ``anti_windup`` an integrator component of a
 saturated axis is held when its increment would drive the unsaturated torque further into
@@ -49,7 +52,7 @@ class InnerLoopController(SuperTwistingLoop):
         Diagonal of J0 [kg m^2]; defaults to ``gains.inertia``.
     torque_limit : array_like, shape (3,), optional
         Per-axis |M| limit [N m] (``inf`` for none); defaults to ``gains.torque_limit``.
-    law : {'proposed', 'compared'}, optional
+    law : {'proposed', 'compared', 'linear'}, optional
         Defaults to ``gains.law``.
 
     Attributes
@@ -138,7 +141,7 @@ def inner_law_step(state, gains, omega, omega_c, omega_c_rate, d_hat, dt):
     increment has the sign of the unsaturated M_i and the integral when ``-sn_i`` has it.
     """
     w0, w1, w2 = omega[0], omega[1], omega[2]
-    s, v, chi_next, sn = surface_terms(state, gains, w0 - omega_c[0], w1 - omega_c[1],
+    s, v, chi_next, sn, branch = surface_terms(state, gains, w0 - omega_c[0], w1 - omega_c[1],
                                        w2 - omega_c[2], dt)
     if gains[G_FEED_FORWARD] != 0.0:
         feed_forward = (omega_c_rate[0], omega_c_rate[1], omega_c_rate[2])
@@ -165,5 +168,5 @@ def inner_law_step(state, gains, omega, omega_c, omega_c_rate, d_hat, dt):
                 held[i] = (chi_next[i] - state[S_CHI + i]) * m > 0.0
                 held[3 + i] = -sn[i] * m > 0.0
     commit(state, gains, s, chi_next, sn, (held[0], held[1], held[2]),
-           (held[3], held[4], held[5]), dt)
+           (held[3], held[4], held[5]), branch, dt)
     return torque

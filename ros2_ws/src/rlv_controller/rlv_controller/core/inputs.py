@@ -3,8 +3,10 @@
 from rlv_common.core.vectors import floats3 as _floats3
 from rlv_common.core.vectors import step_size as _step_size
 
-LAWS = ('proposed', 'compared')
+LAWS = ('proposed', 'compared', 'linear')
 DISCRETIZATIONS = ('implicit', 'explicit')
+RATE_COMMAND_DERIVATIVES = ('backward_difference', 'command_filter', 'levant')
+SHAPINGS = ('acceleration_limit', 'none', 'shaped_reference')
 
 
 class ControllerInputError(ValueError):
@@ -12,7 +14,7 @@ class ControllerInputError(ValueError):
 
 
 class UnknownLawError(ControllerInputError):
-    """A control law name other than 'proposed' or 'compared'."""
+    """A control law name other than 'proposed', 'compared' or 'linear'."""
 
 
 class SingularKinematicsError(ControllerInputError):

@@ -11,7 +11,7 @@ from rlv_common.core.vehicle_defaults import INERTIA_J0, TORQUE_LIMIT_NM
 ACCELERATION_AUTHORITY_FRACTION = 0.5
 
 OUTER_CONTROLLER_DEFAULTS = {
-    'law': 'proposed',              # proposed (eq. 24) | compared
+    'law': 'proposed',              # proposed (eq. 24) | compared | linear
     'k': 2.0,                       # k_Omega (Table 3)
     'k1': 2.0,                      # k_Omega1
     'k2': 4.0,                      # k_Omega2
@@ -25,10 +25,19 @@ OUTER_CONTROLLER_DEFAULTS = {
     'acceleration_limit': [ACCELERATION_AUTHORITY_FRACTION * m / j
                            for m, j in zip(TORQUE_LIMIT_NM, INERTIA_J0)],  # rad/s^2
     'anti_windup': True,
+    # d omega_c/dt fed forward to eq. (41): backward_difference | command_filter | levant
+    'rate_command_derivative': 'backward_difference',
+    'command_filter_frequency': 40.0,   # rad/s, above the outer bandwidth 1/h = 25 rad/s
+    'command_filter_damping': 0.7,
+    'levant_lipschitz': 20.0,           # rad/s^3, bound of |d^2 omega_c/dt^2| assumed
+    # acceleration_limit | none (rate limit only) | shaped_reference (no acceleration limit)
+    'shaping': 'acceleration_limit',
+    'reference_frequency': 2.0,         # rad/s: wn^2 x 2 deg = 0.14 rad/s^2 < yaw authority
+    'reference_damping': 1.0,           # critically damped: no overshoot of the reference
 }
 
 INNER_CONTROLLER_DEFAULTS = {
-    'law': 'proposed',              # proposed (eq. 41) | compared
+    'law': 'proposed',              # proposed (eq. 41) | compared | linear
     'k': 15.0,                      # k_omega (Table 3)
     'k1': 5.0,                      # k_omega1
     'k2': 4.5,                      # k_omega2

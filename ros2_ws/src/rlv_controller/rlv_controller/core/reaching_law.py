@@ -66,9 +66,7 @@ def implicit_reaching_step(s, chi, k1, k2, k3, k4, dt):
     """
     s0, s1, s2 = s
     c0, c1, c2 = chi
-    w0, w1, w2 = s0 + dt * c0, s1 + dt * c1, s2 + dt * c2
-    norm_w = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-    dt2k3 = dt * dt * k3
+    w0, w1, w2, norm_w, dt2k3 = deadbeat_ball(s, chi, k3, dt)
     if norm_w <= dt2k3:
         return (-s0 / dt, -s1 / dt, -s2 / dt), (-s0 / dt, -s1 / dt, -s2 / dt)
     quad = 1.0 + dt * k2 + dt * dt * k4
@@ -82,3 +80,25 @@ def implicit_reaching_step(s, chi, k1, k2, k3, k4, dt):
     chi_next = (c0 - dt * (k3 * u0 + k4 * n0), c1 - dt * (k3 * u1 + k4 * n1),
                 c2 - dt * (k3 * u2 + k4 * n2))
     return ((n0 - s0) / dt, (n1 - s1) / dt, (n2 - s2) / dt), chi_next
+
+
+@compiled
+def deadbeat_ball(s, chi, k3, dt):
+    """``(w0, w1, w2, ||w||, dt^2 k3)`` with ``w = s + dt chi``: the implicit step is the
+    deadbeat ``v = -s/dt`` exactly when ``||w|| <= dt^2 k3``."""
+    w0, w1, w2 = s[0] + dt * chi[0], s[1] + dt * chi[1], s[2] + dt * chi[2]
+    return w0, w1, w2, math.sqrt(w0 * w0 + w1 * w1 + w2 * w2), dt * dt * k3
+
+
+@compiled
+def deadbeat_branch(s, chi, k3, dt):
+    """Which parts of the implicit step (23) over ``dt`` are in the deadbeat ball.
+
+    Returns ``(x, y, z, all)`` as 1.0/0.0: ``all`` is the branch the step takes,
+    ``||s + dt chi|| <= dt^2 k3`` (then ``v = -s/dt`` on every axis, whatever chi); axis i
+    is 1 when its component alone is inside, ``|s_i + dt chi_i| <= dt^2 k3`` (necessary for
+    ``all``: the multivariable step has one ball, not one per axis).
+    """
+    w0, w1, w2, norm_w, radius = deadbeat_ball(s, chi, k3, dt)
+    return (1.0 if abs(w0) <= radius else 0.0, 1.0 if abs(w1) <= radius else 0.0,
+            1.0 if abs(w2) <= radius else 0.0, 1.0 if norm_w <= radius else 0.0)
