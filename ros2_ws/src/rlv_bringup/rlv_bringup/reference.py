@@ -68,10 +68,14 @@ def _progress_printer(quiet):
     return report
 
 
-def write_outputs(args, series, scenario_dict, wall, status, message, torque_limit=None):
-    """Write the CSV, summary and plots that were asked for; returns the summary."""
+def write_outputs(args, series, scenario_dict, wall, status, message, torque_limit=None,
+                  extras=None):
+    """Write the CSV, summary and plots that were asked for; returns the summary.
+
+    ``extras``: keys added to the summary (the loop's ``deadbeat_fraction``)."""
     summary = summary_mod.summarize(series, scenario_dict, wall, status=status,
                                     message=message or None)
+    summary.update(summary_mod.json_safe(extras or {}))
     for path in (args.timeseries, args.summary):
         if path and os.path.dirname(path):
             os.makedirs(os.path.dirname(path), exist_ok=True)
@@ -141,7 +145,8 @@ def main(argv=None):
     result = loop.run(progress=_progress_printer(args.quiet))
     wall = time.perf_counter() - start
     summary = write_outputs(args, result.timeseries, spec.as_dict(), wall, result.status,
-                            result.message, spec.torque_limit_Nm)
+                            result.message, spec.torque_limit_Nm,
+                            extras={'deadbeat_fraction': loop.deadbeat_fraction})
     if not args.quiet:
         print_report(summary)
     if not result.ok:

@@ -88,13 +88,15 @@ def fly(params_document, scenario, duration, keep_series=False, label=None):
     """
     spec = resolve_document(params_document, scenario, duration)
     start = time.perf_counter()
-    result = closed_loop.ClosedLoop(spec).run()
+    loop = closed_loop.ClosedLoop(spec)
+    result = loop.run()
     wall = time.perf_counter() - start
     scenario_dict = spec.as_dict()
     if label is not None:
         scenario_dict['params_file'] = label
     summary = summary_mod.summarize(result.timeseries, scenario_dict, wall,
                                     status=result.status, message=result.message or None)
+    summary['deadbeat_fraction'] = summary_mod.json_safe(loop.deadbeat_fraction)
     return Flight(_status(result.status), result.message, summary,
                   result.timeseries if keep_series else None)
 

@@ -17,6 +17,7 @@ from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
 
 from rlv_controller.core import loops as ctrl_loops
+from rlv_controller.core.loop_base import deadbeat_line
 from rlv_controller.core.gains import InnerControllerGains
 from rlv_controller.core.inner_law import InnerLoopController
 from rlv_controller.core.parameters import INNER_CONTROLLER_DEFAULTS
@@ -40,8 +41,12 @@ class InnerControllerNode(ReactiveNode):
         warm_up(ctrl_loops.inner_control_step, self.controller, *[ZERO3] * 4, self.dt)
         self._publish_torque = self.vector_publisher(topics.TORQUE_COMMAND)
         self._publish_demand = self.vector_publisher(topics.TORQUE_DEMAND)
+        self.add_done_listener(self._log_deadbeat_fraction)
         self.setup_inputs([(name, Vector3Stamped) for name in INPUTS],
                           trigger=REALTIME_TRIGGER)
+
+    def _log_deadbeat_fraction(self, _node=None):
+        self.get_logger().info(deadbeat_line('inner loop', self.controller.deadbeat_fraction))
 
     def on_step(self, step, values):
         angular_velocity, rate_command, rate_command_rate, estimate = values

@@ -15,6 +15,7 @@ from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
 
 from rlv_controller.core import loops as ctrl_loops
+from rlv_controller.core.loop_base import deadbeat_line
 from rlv_controller.core.gains import OuterControllerGains
 from rlv_controller.core.outer_law import OuterLoopController
 from rlv_controller.core.parameters import OUTER_CONTROLLER_DEFAULTS
@@ -38,8 +39,12 @@ class OuterControllerNode(ReactiveNode):
         warm_up(ctrl_loops.outer_control_step, self.controller, *[ZERO3] * 5, self.dt)
         self._publish_rate = self.vector_publisher(topics.RATE_COMMAND)
         self._publish_rate_rate = self.vector_publisher(topics.RATE_COMMAND_RATE)
+        self.add_done_listener(self._log_deadbeat_fraction)
         self.setup_inputs([(name, Vector3Stamped) for name in INPUTS],
                           trigger=REALTIME_TRIGGER)
+
+    def _log_deadbeat_fraction(self, _node=None):
+        self.get_logger().info(deadbeat_line('outer loop', self.controller.deadbeat_fraction))
 
     def on_step(self, step, values):
         attitude, euler_angles, command, command_rate, estimate = values

@@ -278,6 +278,20 @@ class ClosedLoop:
              out.speed, out.flight_path_angle, out.bank_angle),
             out.position_L, out.velocity_B))
 
+    @property
+    def deadbeat_fraction(self):
+        """``{outer, inner}``: each loop's fractions ``{x, y, z, all}`` of its steps in the
+        implicit deadbeat branch ``v = -s/h``, or None for a law without one (explicit,
+        linear); the summary key ``deadbeat_fraction``."""
+        return {'outer': self.parts.outer_ctrl.deadbeat_fraction,
+                'inner': self.parts.inner_ctrl.deadbeat_fraction}
+
+    @property
+    def deadbeat_counts(self):
+        """``{outer, inner}``: each loop's counts ``{x, y, z, all, steps}`` since the start."""
+        return {'outer': self.parts.outer_ctrl.deadbeat_counts,
+                'inner': self.parts.inner_ctrl.deadbeat_counts}
+
     def check(self, row):
         """Raise `DivergenceError` naming the cause if the row of step k is out of bounds."""
         check_row(row, self._bound)

@@ -5,7 +5,7 @@ Executive summary
 A run is fully described by a `RunSpec`: which observer class (SESO, eq. 5/15, or STESO,
 eq. 42), which control law (the proposed super-twisting laws 24/41 or the compared
 controller), the ROS 2 parameter file holding every gain and model choice, the simulated
-duration and the step. Three named scenarios are those of the paper:
+duration and the step. The first three named scenarios are those of the paper:
 
 ========== ========= ============ ====================================================
 scenario   observer  law          paper
@@ -13,6 +13,7 @@ scenario   observer  law          paper
 proposed   seso      proposed     "proposed controller" (Table 4, left column)
 steso      steso     proposed     the proposed law fed by the compared observer
 compared   steso     compared     "compared controller" = law of [1] + STESO (Table 4)
+linear     seso      linear       not in the paper: the classical baseline (docs/controllers.md)
 ========== ========= ============ ====================================================
 
 Three gain sets ship with the package (``config/paper.yaml``: Table 3 as printed, with
@@ -49,7 +50,7 @@ from rlv_bringup.core.closed_loop import make_observer
 
 PACKAGE = 'rlv_bringup'
 OBSERVERS = ('seso', 'steso')
-LAWS = ('proposed', 'compared')
+LAWS = ('proposed', 'compared', 'linear')
 DEFAULT_SCENARIO = 'proposed'
 DEFAULT_GAINS = 'paper'
 DEFAULT_DURATION_S = 500.0
@@ -84,6 +85,10 @@ SCENARIOS = {
     'compared': ScenarioDefinition(
         'compared', 'steso', 'compared',
         'compared controller (law of [1]) with the STESO (42)'),
+    'linear': ScenarioDefinition(
+        'linear', 'seso', 'linear',
+        'classical baseline: proportional dynamic inversion on the model of (3) with the '
+        'SESO compensation, super-twisting terms removed'),
 }
 GAIN_SETS = {'paper': 'paper.yaml', 'theory': 'theory.yaml', 'conditions': 'conditions.yaml'}
 
@@ -281,13 +286,13 @@ def resolve(scenario=DEFAULT_SCENARIO, gains=None, observer=None, controller=Non
     Parameters
     ----------
     scenario : str
-        ``proposed``, ``steso`` or ``compared`` (see `SCENARIOS`).
+        ``proposed``, ``steso``, ``compared`` or ``linear`` (see `SCENARIOS`).
     gains : str, optional
         ``paper`` or ``theory``: the installed parameter file to use (default ``paper``).
         With ``params_path`` it is only a label (default ``custom``).
     observer, controller : str, optional
         Override the scenario's observer (``seso``/``steso``) or law
-        (``proposed``/``compared``).
+        (``proposed``/``compared``/``linear``).
     params_path : str, optional
         A ROS 2 parameter file to use instead of the named gain set.
     duration_s : float, optional

@@ -140,6 +140,14 @@ def deadbeat_fraction(gains, state):
     return {key: float(state[S_DEADBEAT + i]) / steps for i, key in enumerate(DEADBEAT_KEYS)}
 
 
+def deadbeat_line(loop_name, fraction):
+    """One log line of a loop's deadbeat-branch fractions (``None``: no implicit branch)."""
+    if fraction is None:
+        return f'{loop_name} deadbeat-branch fraction: n/a (no implicit super-twisting step)'
+    return (f'{loop_name} deadbeat-branch fraction: '
+            + ', '.join(f'{key} {fraction[key]:.4f}' for key in DEADBEAT_KEYS))
+
+
 @compiled
 def surface_terms(state, gains, e0, e1, e2, dt):
     """Surface, reaching-law value, next chi, sn^gamma of step k (tuples of 3 floats) and the
