@@ -11,8 +11,9 @@ Discretisation: the trapezoidal (Tustin) rule with the input held over the step,
 ``z+ = z + dt/2 (A z + A z+) + dt B u``, i.e. ``z+ = F z + G u`` with
 ``F = (I - A dt/2)^-1 (I + A dt/2)``, ``G = (I - A dt/2)^-1 B dt``. It is A-stable (stable
 for every wn dt, unlike forward Euler, which needs ``wn dt < 2 zeta``), keeps the DC gain 1
-exactly, and maps the continuous poles to ``|z| < 1``; at wn the phase is -90 deg to within
-the frequency warping ``atan(wn dt/2)`` (a few degrees for wn dt <= 0.5).
+exactly, and maps the continuous poles to ``|z| < 1``; at wn the phase is -90 deg plus the
+half-step delay of the held input (``wn dt/2`` rad), to within the frequency warping (about
+1 deg at wn dt = 0.4).
 
 The coefficients ``(F00, F01, F10, F11, G0, G1)`` are 6 floats (:func:`coefficients`), the
 state of each axis ``(x, x')``; :func:`filter_step` is compiled.
