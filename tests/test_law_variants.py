@@ -19,40 +19,20 @@ import numpy as np
 import pytest
 from rlv_bringup import reference
 from rlv_bringup.core import closed_loop, scenarios
+from rlv_bringup.core.law_variants import variant_spec, VARIANTS
 from rlv_common.core.params import ParamFileError
 from rlv_controller.core.gains import InnerControllerGains, OuterControllerGains
 from rlv_controller.core.inner_law import InnerLoopController
 from rlv_controller.core.levant import levant_gains, levant_step
 from rlv_controller.core.loop_base import deadbeat_line
 from rlv_controller.core.outer_law import OuterLoopController, S_HAS_PREVIOUS, S_PREVIOUS
-from rlv_controller.core.parameters import (INNER_CONTROLLER_DEFAULTS,
-                                            OUTER_CONTROLLER_DEFAULTS)
+from rlv_controller.core.parameters import INNER_CONTROLLER_DEFAULTS, OUTER_CONTROLLER_DEFAULTS
 from rlv_controller.core.reaching_law import deadbeat_branch, implicit_reaching_step
 from rlv_controller.core.second_order_filter import coefficients, filter_step
 
 DT = 0.01
 
-# Parameter overrides of every variant (block -> keys), as campaign files set them.
-VARIANTS = {
-    'explicit': {'outer_controller': {'discretization': 'explicit'},
-                 'inner_controller': {'discretization': 'explicit'}},
-    'implicit_h1': {'outer_controller': {'implicit_horizon': 1.0}},
-    'command_filter': {'outer_controller': {'rate_command_derivative': 'command_filter'}},
-    'levant': {'outer_controller': {'rate_command_derivative': 'levant'}},
-    'explicit_levant': {'outer_controller': {'discretization': 'explicit',
-                                             'rate_command_derivative': 'levant'},
-                        'inner_controller': {'discretization': 'explicit'}},
-    'no_acceleration_limit': {'outer_controller': {'shaping': 'none'}},
-    'shaped_reference': {'outer_controller': {'shaping': 'shaped_reference'}},
-    'linear': {'outer_controller': {'law': 'linear'}, 'inner_controller': {'law': 'linear'}},
-}
-
-
-def variant_spec(name, duration_s):
-    spec = scenarios.resolve('proposed', duration_s=duration_s)
-    for block, values in VARIANTS.get(name, {}).items():
-        spec.params[block].update(values)
-    return spec
+NON_DEFAULT = [name for name in VARIANTS if name != 'proposed']
 
 
 def run_filter(u, wn, zeta):
@@ -195,7 +175,7 @@ def test_linear_scenario_flight_converges():
     assert loop.deadbeat_fraction == {'outer': None, 'inner': None}
 
 
-@pytest.mark.parametrize('name', ['default', *VARIANTS])
+@pytest.mark.parametrize('name', list(VARIANTS))
 def test_both_drivers_equal_bit_for_bit_on_every_variant(name):
     spec = variant_spec(name, 3.0)
     compiled_loop = closed_loop.ClosedLoop(copy.deepcopy(spec))
@@ -207,17 +187,19 @@ def test_both_drivers_equal_bit_for_bit_on_every_variant(name):
                                   stepped.timeseries.to_array())
     assert compiled_loop.deadbeat_counts == stepped_loop.deadbeat_counts
     assert compiled_loop.deadbeat_counts['outer']['steps'] == spec.steps
+    assert spec.params['outer_controller'].items() >= VARIANTS[name][1].get(
+        'outer_controller', {}).items()
 
 
 def test_variants_change_the_flight():
-    base = closed_loop.ClosedLoop(variant_spec('default', 3.0)).run().timeseries.to_array()
-    for name in VARIANTS:
+    base = closed_loop.ClosedLoop(variant_spec('proposed', 3.0)).run().timeseries.to_array()
+    for name in NON_DEFAULT:
         rows = closed_loop.ClosedLoop(variant_spec(name, 3.0)).run().timeseries.to_array()
         assert not np.array_equal(rows[:, 19:22], base[:, 19:22]), name
 
 
 def test_deadbeat_fraction_of_the_implicit_law_and_none_for_explicit():
-    loop = closed_loop.ClosedLoop(variant_spec('default', 3.0))
+    loop = closed_loop.ClosedLoop(variant_spec('proposed', 3.0))
     loop.run()
     fraction = loop.deadbeat_fraction
     counts = loop.deadbeat_counts

@@ -17,9 +17,9 @@ from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
 
 from rlv_controller.core import loops as ctrl_loops
-from rlv_controller.core.loop_base import deadbeat_line
 from rlv_controller.core.gains import InnerControllerGains
 from rlv_controller.core.inner_law import InnerLoopController
+from rlv_controller.core.loop_base import deadbeat_line
 from rlv_controller.core.parameters import INNER_CONTROLLER_DEFAULTS
 
 INPUTS = (topics.ANGULAR_VELOCITY, topics.RATE_COMMAND, topics.RATE_COMMAND_RATE,

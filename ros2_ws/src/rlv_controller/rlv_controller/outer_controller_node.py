@@ -15,8 +15,8 @@ from rlv_common.node_params import build_core, declare_core_parameters
 from rlv_common.reactive import ReactiveNode
 
 from rlv_controller.core import loops as ctrl_loops
-from rlv_controller.core.loop_base import deadbeat_line
 from rlv_controller.core.gains import OuterControllerGains
+from rlv_controller.core.loop_base import deadbeat_line
 from rlv_controller.core.outer_law import OuterLoopController
 from rlv_controller.core.parameters import OUTER_CONTROLLER_DEFAULTS
 

@@ -5,8 +5,15 @@ import math
 from rlv_common.core import param_values
 from rlv_common.core.params import ParamFileError, require_number
 
-from .inputs import (check_discretization, check_law, ControllerInputError, DISCRETIZATIONS,
-                     LAWS, RATE_COMMAND_DERIVATIVES, SHAPINGS)
+from .inputs import (
+    check_discretization,
+    check_law,
+    ControllerInputError,
+    DISCRETIZATIONS,
+    LAWS,
+    RATE_COMMAND_DERIVATIVES,
+    SHAPINGS,
+)
 from .levant import levant_gains
 from .parameters import OUTER_CONTROLLER_DEFAULTS
 from .second_order_filter import check_filter

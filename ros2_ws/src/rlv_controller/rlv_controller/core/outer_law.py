@@ -23,6 +23,7 @@ from rlv_common.core.jit import compiled
 
 from .gains import DERIVATIVE_CODES, NO_LIMIT, OuterControllerGains
 from .inputs import check_dt, ControllerInputError, floats3
+from .levant import levant_gains, levant_step
 from .linear3 import cramer_solve3, SINGULAR_DET, singular_error
 from .loop_base import (
     commit,
@@ -38,7 +39,6 @@ from .loop_base import (
     SuperTwistingLoop,
     surface_terms,
 )
-from .levant import levant_gains, levant_step
 from .rate_limiter import limit_rate_command, outer_holds
 from .second_order_filter import coefficients, filter_step
 

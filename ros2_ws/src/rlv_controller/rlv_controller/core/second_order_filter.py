@@ -22,6 +22,7 @@ import math
 
 from rlv_common.core.jit import compiled
 
+
 def check_filter(natural_frequency, damping, where):
     """Raise ValueError naming ``where`` unless wn > 0 and zeta > 0 (finite)."""
     wn, zeta = float(natural_frequency), float(damping)
