@@ -612,7 +612,7 @@ def build_parser():
     parser.add_argument('--scenario', default=scenarios.DEFAULT_SCENARIO,
                         help='proposed | steso | compared (default %(default)s)')
     parser.add_argument('--observer', default=None, help='override: seso | steso')
-    parser.add_argument('--controller', default=None, help='override: proposed | compared')
+    parser.add_argument('--controller', default=None, help='override: proposed | compared | linear')
     parser.add_argument('--gains', default=None,
                         help='paper | theory | conditions (default paper)')
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
