@@ -140,3 +140,10 @@ def test_cli_missing_file_and_unknown_observer_option():
     assert result.returncode == 2 and 'not found' in result.stderr
     result = _cli(PASSING, '--observer', 'luenberger')
     assert result.returncode == 2 and "unknown observer 'luenberger'" in result.stderr
+
+
+def test_linear_law_checks_its_gain_only():
+    rows = controller_conditions('c', OuterControllerGains(2, 2, 4, 10, 59, 1.5, 0.01,
+                                                           'linear'), 0.1, 'delta_1')
+    assert [row.condition for row in rows] == ['k > 0']
+    assert rows[0].status == 'PASS'

@@ -235,7 +235,7 @@ def test_bad_outer_variant_value_names_the_key(key, value):
 def test_bad_variant_in_a_parameter_file_exits_2(tmp_path, capsys):
     path = tmp_path / 'bad.yaml'
     text = (scenarios.gain_file('paper') and open(scenarios.gain_file('paper')).read())
-    path.write_text(text.replace('    implicit_horizon: 4.0',
-                                 '    implicit_horizon: 4.0\n    shaping: smooth', 1))
+    assert text.count('shaping: acceleration_limit') == 1
+    path.write_text(text.replace('shaping: acceleration_limit', 'shaping: smooth'))
     assert reference.main(['--params', str(path), '--duration', '1', '--quiet']) == 2
     assert 'outer_controller.shaping' in capsys.readouterr().err

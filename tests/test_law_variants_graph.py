@@ -20,11 +20,13 @@ DURATION_S = 2.0
 
 def variant_file(tmp_path):
     text = open(scenarios.gain_file('paper'), encoding='utf-8').read()
-    marker = '    implicit_horizon: 4.0'
-    assert text.count(marker) == 1
+    for old, new in (('rate_command_derivative: backward_difference',
+                      'rate_command_derivative: command_filter'),
+                     ('shaping: acceleration_limit', 'shaping: shaped_reference')):
+        assert text.count(old) == 1
+        text = text.replace(old, new)
     path = tmp_path / 'variant.yaml'
-    path.write_text(text.replace(marker, marker + '\n    rate_command_derivative: command_filter'
-                                 '\n    shaping: shaped_reference'))
+    path.write_text(text)
     return str(path)
 
 

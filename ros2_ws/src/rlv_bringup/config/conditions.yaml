@@ -86,7 +86,7 @@ inner_observer:
 
 outer_controller:
   ros__parameters:
-    law: proposed                 # proposed (eq. 24) | compared
+    law: proposed                 # proposed (eq. 24) | compared | linear
     k: 2.0                        # k_Omega      (Table 3)
     k1: 2.0                       # k_Omega1
     k2: 4.0                       # k_Omega2
@@ -100,10 +100,18 @@ outer_controller:
     rate_limit: [0.35, 0.35, 0.35]               # rad/s per body axis (20 deg/s)
     acceleration_limit: [3.55612, 0.2, 0.202965]   # rad/s^2 = 0.5 torque_limit / J0
     anti_windup: true             # hold chi and the surface integral while omega_c is limited
+    # Variants (docs/controllers.md, "Law variants"); these values are the defaults.
+    rate_command_derivative: backward_difference   # | command_filter | levant (eq. 41 feed-forward)
+    command_filter_frequency: 40.0  # rad/s (command_filter)
+    command_filter_damping: 0.7
+    levant_lipschitz: 20.0        # rad/s^3, bound of |d^2 omega_c/dt^2| (levant)
+    shaping: acceleration_limit   # | none | shaped_reference (no acceleration limit)
+    reference_frequency: 2.0      # rad/s (shaped_reference)
+    reference_damping: 1.0
 
 inner_controller:
   ros__parameters:
-    law: proposed                 # proposed (eq. 41) | compared
+    law: proposed                 # proposed (eq. 41) | compared | linear
     k: 15.0                       # k_omega      (Table 3)
     k1: 5.0                       # k_omega1
     k2: 4.5                       # k_omega2

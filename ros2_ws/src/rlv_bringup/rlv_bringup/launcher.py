@@ -610,9 +610,10 @@ def build_parser():
         prog='run_sim.sh', description='Run the RLV re-entry flight on the ROS 2 node graph '
         '(one process per node, lockstep on simulated time or real time at 1/dt).')
     parser.add_argument('--scenario', default=scenarios.DEFAULT_SCENARIO,
-                        help='proposed | steso | compared (default %(default)s)')
+                        help='proposed | steso | compared | linear (default %(default)s)')
     parser.add_argument('--observer', default=None, help='override: seso | steso')
-    parser.add_argument('--controller', default=None, help='override: proposed | compared | linear')
+    parser.add_argument('--controller', default=None,
+                        help='override: proposed | compared | linear')
     parser.add_argument('--gains', default=None,
                         help='paper | theory | conditions (default paper)')
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')

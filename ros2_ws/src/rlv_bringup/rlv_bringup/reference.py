@@ -34,14 +34,16 @@ def build_parser():
                     'process, flight software at 1/dt.')
     parser.add_argument('--scenario', default=scenarios.DEFAULT_SCENARIO,
                         help='proposed (SESO + super-twisting), steso (STESO + '
-                             'super-twisting) or compared (STESO + compared law); '
+                             'super-twisting), compared (STESO + compared law) or '
+                             'linear (SESO + linear law); '
                              'default %(default)s')
     parser.add_argument('--gains', default=None,
                         help='paper (Table 3 as printed), theory (Table 3 with 0 < gamma < '
                              '1) or conditions (meets every condition of Table 1 and eq. '
                              '(32)); default paper, or "custom" with --params')
     parser.add_argument('--observer', default=None, help='override: seso or steso')
-    parser.add_argument('--controller', default=None, help='override: proposed or compared')
+    parser.add_argument('--controller', default=None,
+                        help='override: proposed, compared or linear')
     parser.add_argument('--duration', type=float, default=None,
                         help='simulated time [s]; default %g' % scenarios.DEFAULT_DURATION_S)
     parser.add_argument('--params', default=None,

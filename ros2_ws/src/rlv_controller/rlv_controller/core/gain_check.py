@@ -173,6 +173,10 @@ def st_matrices(k1, k2, k3, k4, delta):
 
 def controller_conditions(block, gains, delta, delta_name):
     """Rows of (21)/(39) and eq. (32), plus P, Q > 0 (31) and Xi > 0 (34)."""
+    if gains.law == 'linear':
+        # The linear law has no surface and no super-twisting term: only its gain applies.
+        return [Condition(block, 'k > 0', 'linear law (cf. 24)/(41)', gains.k, '> 0',
+                          gains.k > 0.0, "law 'linear': (21)/(39), (31), (32), (34) N/A")]
     k1, k2, k3, k4 = gains.k1, gains.k2, gains.k3, gains.k4
     surface_applies = gains.law == 'proposed'
     na_note = '' if surface_applies else "not used by law 'compared' (s = e)"
