@@ -70,11 +70,14 @@ class _Reference:
 
     def __init__(self, gains, law, implicit):
         self.g, self.implicit = gains, implicit
-        self.k = 0.0 if law == 'compared' else gains.k
+        self.k = 0.0 if law in ('compared', 'linear') else gains.k
+        self.linear = law == 'linear'
         self.integral, self.chi, self.previous = np.zeros(3), np.zeros(3), None
 
     def terms(self, e, dt):
         g = self.g
+        if self.linear:         # v = -k e: no chi, no surface integral
+            return -g.k * e, self.chi.copy(), np.zeros(3)
         s = e + self.k * self.integral
         h = g.implicit_horizon * dt if self.implicit else dt
         v, chi_h = _reaching(s, self.chi, g.k1, g.k2, g.k3, g.k4, h, self.implicit)
@@ -138,7 +141,8 @@ def _inner_reference_step(ref, omega, omega_c, omega_c_rate, d_hat, dt):
 
 
 CASES = [(law, disc, gamma) for law in ('proposed', 'compared')
-         for disc in ('implicit', 'explicit') for gamma in (1.5, 0.5)]
+         for disc in ('implicit', 'explicit') for gamma in (1.5, 0.5)] + [
+             ('linear', 'implicit', 1.5)]
 
 
 @pytest.mark.parametrize('law, discretization, gamma', CASES)
