@@ -30,6 +30,13 @@ def variant_file(tmp_path):
     return str(path)
 
 
+def run_logs(run_dir):
+    """Everything the run's processes wrote under its run directory (node logs)."""
+    return ''.join(open(path, encoding='utf-8', errors='replace').read()
+                   for path in glob.glob(os.path.join(run_dir, '**', '*'), recursive=True)
+                   if os.path.isfile(path))
+
+
 def test_command_filter_and_shaped_reference_graph_equals_reference(tmp_path, ros_domain_id):
     params = variant_file(tmp_path)
     code, stderr, series, summary, run_dir = run_graph(
@@ -40,8 +47,16 @@ def test_command_filter_and_shaped_reference_graph_equals_reference(tmp_path, ro
     assert_same_series(series, ref)
     default = reference('proposed', duration=DURATION_S)
     assert abs(series['M_y'] - default['M_y']).max() > 1.0   # the variant acts
-    logs = ''.join(open(path, encoding='utf-8', errors='replace').read()
-                   for path in glob.glob(os.path.join(run_dir, '**', '*'), recursive=True)
-                   if os.path.isfile(path)) + stderr
+    logs = run_logs(run_dir) + stderr
     assert 'outer loop deadbeat-branch fraction: x' in logs
     assert 'inner loop deadbeat-branch fraction: x' in logs
+
+
+def test_linear_scenario_graph_equals_reference(tmp_path, ros_domain_id):
+    code, stderr, series, summary, run_dir = run_graph(
+        tmp_path, '--scenario', 'linear', '--no-record', duration=DURATION_S)
+    assert code == 0, stderr
+    assert summary['status'] == 'ok'
+    assert_same_series(series, reference('linear', duration=DURATION_S))
+    logs = run_logs(run_dir) + stderr
+    assert 'inner loop deadbeat-branch fraction: n/a' in logs
