@@ -34,14 +34,16 @@ def build_parser():
                     'process, flight software at 1/dt.')
     parser.add_argument('--scenario', default=scenarios.DEFAULT_SCENARIO,
                         help='proposed (SESO + super-twisting), steso (STESO + '
-                             'super-twisting) or compared (STESO + compared law); '
+                             'super-twisting), compared (STESO + compared law) or '
+                             'linear (SESO + linear law); '
                              'default %(default)s')
     parser.add_argument('--gains', default=None,
                         help='paper (Table 3 as printed), theory (Table 3 with 0 < gamma < '
                              '1) or conditions (meets every condition of Table 1 and eq. '
                              '(32)); default paper, or "custom" with --params')
     parser.add_argument('--observer', default=None, help='override: seso or steso')
-    parser.add_argument('--controller', default=None, help='override: proposed or compared')
+    parser.add_argument('--controller', default=None,
+                        help='override: proposed, compared or linear')
     parser.add_argument('--duration', type=float, default=None,
                         help='simulated time [s]; default %g' % scenarios.DEFAULT_DURATION_S)
     parser.add_argument('--profile', default=None,
@@ -71,10 +73,14 @@ def _progress_printer(quiet):
     return report
 
 
-def write_outputs(args, series, scenario_dict, wall, status, message, torque_limit=None):
-    """Write the CSV, summary and plots that were asked for; returns the summary."""
+def write_outputs(args, series, scenario_dict, wall, status, message, torque_limit=None,
+                  extras=None):
+    """Write the CSV, summary and plots that were asked for; returns the summary.
+
+    ``extras``: keys added to the summary (the loop's ``deadbeat_fraction``)."""
     summary = summary_mod.summarize(series, scenario_dict, wall, status=status,
                                     message=message or None)
+    summary.update(summary_mod.json_safe(extras or {}))
     for path in (args.timeseries, args.summary):
         if path and os.path.dirname(path):
             os.makedirs(os.path.dirname(path), exist_ok=True)
@@ -145,7 +151,8 @@ def main(argv=None):
     result = loop.run(progress=_progress_printer(args.quiet))
     wall = time.perf_counter() - start
     summary = write_outputs(args, result.timeseries, spec.as_dict(), wall, result.status,
-                            result.message, spec.torque_limit_Nm)
+                            result.message, spec.torque_limit_Nm,
+                            extras={'deadbeat_fraction': loop.deadbeat_fraction})
     if not args.quiet:
         print_report(summary)
     if not result.ok:
