@@ -104,5 +104,6 @@ def test_sixty_second_lockstep_flight_is_recorded_completely(tmp_path, ros_domai
     series = bag_to_timeseries(bag)
     assert len(series) == steps
     monitor = TimeSeries.from_csv(str(run_dir / 'rows.csv'))
-    for column in ('alpha', 'beta', 'gamma', 'wx', 'M_x', 'Df_hat_y', 'Dd_true_z'):
+    for column in ('alpha', 'beta', 'gamma', 'wx', 'M_x', 'Df_hat_y', 'Dd_true_z', 'alpha_true',
+                   'wz_true', 'M_applied_y'):
         np.testing.assert_array_equal(monitor[column][:steps], series[column], column)

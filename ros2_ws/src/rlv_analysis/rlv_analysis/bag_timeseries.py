@@ -33,6 +33,9 @@ VECTOR_COLUMNS = {
     '/rlv/observer/inner/estimate': ('Dd_hat_x', 'Dd_hat_y', 'Dd_hat_z'),
     '/rlv/truth/outer_disturbance': ('Df_true_x', 'Df_true_y', 'Df_true_z'),
     '/rlv/truth/inner_disturbance': ('Dd_true_x', 'Dd_true_y', 'Dd_true_z'),
+    '/rlv/truth/attitude': ('alpha_true', 'beta_true', 'gamma_true'),
+    '/rlv/truth/angular_velocity': ('wx_true', 'wy_true', 'wz_true'),
+    '/rlv/truth/applied_torque': ('M_applied_x', 'M_applied_y', 'M_applied_z'),
 }
 ODOMETRY = '/rlv/state/odometry'
 ODOMETRY_COLUMNS = ('pos_x', 'pos_y', 'pos_z', 'vel_B_x', 'vel_B_y', 'vel_B_z')
