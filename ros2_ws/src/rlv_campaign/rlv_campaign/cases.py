@@ -24,6 +24,7 @@ import os
 
 import yaml
 
+from rlv_campaign import dispersions as dispersions_mod
 from rlv_campaign import spec as spec_mod
 
 CASES_DIR = 'cases'
@@ -109,6 +110,50 @@ def apply_dispersions(base_document, dispersions, values):
     return document
 
 
+def apply_settings(base_document, settings):
+    """A new parameter document with each ``(key, value)`` of a variant's ``set`` written.
+
+    ``key`` is ``<node>.<parameter>[<index>]`` (validated by `rlv_campaign.spec`); with an
+    index only that element of the list changes.
+    """
+    document = copy.deepcopy(base_document)
+    for key, value in settings:
+        node, rest = key.split('.', 1)
+        param, _, index = rest.partition('[')
+        params = _params_block(document, node)
+        if index:
+            current = list(_get(params, param, spec_mod.declared_default(node, param)))
+            current[int(index.rstrip(']'))] = value
+            value = current
+        _set(params, param, copy.deepcopy(value))
+    return document
+
+
+def set_sensor_seed(document, seed):
+    """Write the run's sensor-noise seed into the plant block (``rlv_plant.sensors.seed``)."""
+    node, param = spec_mod.SENSOR_SEED_KEY.split('.', 1)
+    _set(_params_block(document, node), param, int(seed))
+    return document
+
+
+def scheme_document(campaign_spec, scheme, seed, values):
+    """The parameter document one scheme flies in a run: the base, the scheme's settings,
+    the run's dispersions, and the run's sensor seed when the plant declares one."""
+    document = apply_settings(campaign_spec.base_document, scheme.settings)
+    document = apply_dispersions(document, campaign_spec.dispersions, values)
+    if campaign_spec.sets_sensor_seed:
+        set_sensor_seed(document, dispersions_mod.sensor_seed(seed))
+    return document
+
+
+def case_relpath(scheme, run):
+    """Case file of a scheme's run relative to the campaign directory: the named scenarios
+    share ``cases/case_N.yaml``; a variant has ``cases/<variant>/case_N.yaml``."""
+    if scheme.settings:
+        return os.path.join(CASES_DIR, scheme.name, case_name(run))
+    return os.path.join(CASES_DIR, case_name(run))
+
+
 def header(campaign_spec, run, seed, values):
     """Comment lines that say where a case file comes from."""
     lines = [f'# Case {run} of campaign {campaign_spec.path} (seed {campaign_spec.seed}, '
@@ -129,14 +174,18 @@ def dump(document):
                      width=99)
 
 
-def write_case(out_dir, campaign_spec, run, seed, values, document):
-    """Write ``out_dir/cases/case_NNNNN.yaml`` (atomically); returns its path."""
-    directory = os.path.join(out_dir, CASES_DIR)
-    os.makedirs(directory, exist_ok=True)
-    path = os.path.join(directory, case_name(run))
+def write_case(out_dir, campaign_spec, run, seed, values, document, relpath=None,
+               scheme=None):
+    """Write ``out_dir/cases/case_NNNNN.yaml`` (or ``relpath``) atomically; returns its path."""
+    path = os.path.join(out_dir, relpath or os.path.join(CASES_DIR, case_name(run)))
+    os.makedirs(os.path.dirname(path), exist_ok=True)
     temporary = path + '.tmp'
     with open(temporary, 'w', encoding='utf-8') as stream:
         stream.write(header(campaign_spec, run, seed, values))
+        if scheme is not None and scheme.settings:
+            stream.write(f'# Variant {scheme.name!r} of {scheme.source!r}: '
+                         f'{dict(scheme.settings)}; fly it with --scenario {scheme.source}'
+                         + (f' --controller {scheme.law}' if scheme.law else '') + '\n')
         stream.write(dump(document))
     os.replace(temporary, path)
     return path

@@ -16,6 +16,7 @@ The dispersions are drawn in the order of the campaign file, one uniform variate
   inverse transform, ``x = mean + sigma Phi^-1(Phi(a) + u (Phi(b) - Phi(a)))`` (exact, one
   variate per value, so adding a dispersion at the end never changes the earlier ones);
 * ``uniform``: ``x = low + u (high - low)``;
+* ``log_uniform``: ``x = low (high / low)^u`` (uniform in log x: a sweep over decades);
 * ``list``: ``values[floor(u n)]``.
 """
 import math
@@ -34,6 +35,8 @@ def draw_one(dispersion, uniform):
     """The value of one `Dispersion` for the uniform variate ``uniform`` in [0, 1)."""
     if dispersion.distribution == 'uniform':
         return dispersion.low + uniform * (dispersion.high - dispersion.low)
+    if dispersion.distribution == 'log_uniform':
+        return dispersion.low * (dispersion.high / dispersion.low) ** uniform
     if dispersion.distribution == 'list':
         values = dispersion.values
         return values[min(int(uniform * len(values)), len(values) - 1)]
@@ -50,6 +53,11 @@ def draw(dispersions, seed):
     rng = np.random.default_rng(seed)
     uniforms = rng.random(len(dispersions))
     return {d.key: float(draw_one(d, float(u))) for d, u in zip(dispersions, uniforms)}
+
+
+def sensor_seed(seed):
+    """The plant's sensor-noise seed of a run seeded with ``seed`` (a 31-bit integer)."""
+    return int(seed) & 0x7FFFFFFF
 
 
 def draw_run(spec, run):

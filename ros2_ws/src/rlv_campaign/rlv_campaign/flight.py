@@ -50,16 +50,19 @@ def _status(loop_status):
     return STATUS_FAILED
 
 
-def resolve_document(params_document, scenario, duration):
-    """The `RunSpec` of a parameter document, through the CLI's own resolution."""
+def resolve_document(params_document, scenario, duration, controller=None):
+    """The `RunSpec` of a parameter document, through the CLI's own resolution
+    (``controller`` overrides the scenario's law, as ``--controller`` does)."""
     with tempfile.TemporaryDirectory(prefix='rlv-case-') as directory:
         path = os.path.join(directory, 'case.yaml')
         with open(path, 'w', encoding='utf-8') as stream:
             stream.write(cases.dump(params_document))
-        return scenarios.resolve(scenario, params_path=path, duration_s=duration)
+        return scenarios.resolve(scenario, params_path=path, duration_s=duration,
+                                 controller=controller)
 
 
-def fly(params_document, scenario, duration, keep_series=False, label=None):
+def fly(params_document, scenario, duration, keep_series=False, label=None, controller=None,
+        variant=None):
     """Fly one scenario of a parameter document for ``duration`` seconds.
 
     Parameters
@@ -74,6 +77,10 @@ def fly(params_document, scenario, duration, keep_series=False, label=None):
         Return the `TimeSeries` too (the summary is computed from it either way).
     label : str, optional
         Written as ``scenario.params_file`` of the summary (e.g. the case file).
+    controller : str, optional
+        The control law instead of the scenario's (a variant that sets ``law``).
+    variant : str, optional
+        Written as ``scenario.variant`` of the summary (the campaign scheme's name).
 
     Returns
     -------
@@ -86,13 +93,15 @@ def fly(params_document, scenario, duration, keep_series=False, label=None):
     ValueError, OSError
         The document does not resolve into a run (bad parameters): nothing was flown.
     """
-    spec = resolve_document(params_document, scenario, duration)
+    spec = resolve_document(params_document, scenario, duration, controller)
     start = time.perf_counter()
     result = closed_loop.ClosedLoop(spec).run()
     wall = time.perf_counter() - start
     scenario_dict = spec.as_dict()
     if label is not None:
         scenario_dict['params_file'] = label
+    if variant is not None:
+        scenario_dict['variant'] = variant
     summary = summary_mod.summarize(result.timeseries, scenario_dict, wall,
                                     status=result.status, message=result.message or None)
     return Flight(_status(result.status), result.message, summary,

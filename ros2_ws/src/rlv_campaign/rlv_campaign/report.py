@@ -39,6 +39,11 @@ PAIRED_METRICS = ('max_abs_attitude_error_deg.alpha', 'max_abs_attitude_error_de
                   'max_abs_attitude_error_after_convergence_deg.gamma')
 
 
+def scheme_names(spec_dict):
+    """Names of the schemes of a campaign.json spec (entries are names or variants)."""
+    return [e if isinstance(e, str) else e['name'] for e in spec_dict['scenarios']]
+
+
 def _fmt(value, digits=4):
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return 'n/a'
@@ -166,7 +171,7 @@ def report_body(out_dir, figure_prefix=''):
     with open(os.path.join(out_dir, results.CAMPAIGN_JSON), encoding='utf-8') as stream:
         info = json.load(stream)
     spec = info['spec']
-    scenarios = spec['scenarios']
+    scenarios = scheme_names(spec)
     table = results.read_table(out_dir)
     rows = table.to_pylist()
     metrics = [m for m in stats.HEADLINE_METRICS if m in table.column_names]

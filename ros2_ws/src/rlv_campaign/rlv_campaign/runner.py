@@ -58,14 +58,20 @@ def _worker_address():
         return f'local:{os.getpid()}'
 
 
-def fly_task(run, scenario, seed, values, document, duration, dt, envelope_step, case_file):
-    """Fly one (run, scenario) on a worker; always returns a record, never raises."""
+def fly_task(run, scenario, seed, values, document, duration, dt, envelope_step, case_file,
+             source=None, law=None):
+    """Fly one (run, scenario) on a worker; always returns a record, never raises.
+
+    ``scenario`` names the record (a campaign scheme); ``source`` is the named scenario it
+    flies (the scheme itself when None) and ``law`` a variant's control law.
+    """
     record = {'run': run, 'scenario': scenario, 'seed': seed, 'case_file': case_file,
               'worker': _worker_address(), 'dispersion': values, 'cause': None,
               'summary': None, 'envelope': None}
     try:
-        flown = flight_mod.fly(document, scenario, duration, keep_series=True,
-                               label=case_file)
+        flown = flight_mod.fly(document, source or scenario, duration, keep_series=True,
+                               label=case_file, controller=law,
+                               variant=scenario if source not in (None, scenario) else None)
     except Exception as err:  # noqa: BLE001 - a row with its cause, never a crash
         record.update(status=flight_mod.STATUS_FAILED, cause=f'{type(err).__name__}: {err}')
         return record
@@ -88,22 +94,40 @@ def failed_record(run, scenario, seed, values, case_file, error):
 
 
 def prepare_cases(spec, out_dir):
-    """Draw every run, write its case file; returns ``{run: (seed, values, document, rel)}``."""
+    """Draw every run, write its case files.
+
+    Returns ``{run: (seed, values, {scheme: (document, case file relative to out_dir)})}``;
+    the named scenarios share one document per run, each variant has its own.
+    """
     prepared = {}
     for run in range(spec.runs):
         seed, values = draws.draw_run(spec, run)
-        document = cases.apply_dispersions(spec.base_document, spec.dispersions, values)
-        path = cases.write_case(out_dir, spec, run, seed, values, document)
-        prepared[run] = (seed, values, document, os.path.relpath(path, out_dir))
+        documents = {}
+        for scheme in spec.scheme_definitions:
+            relpath = cases.case_relpath(scheme, run)
+            shared = next((doc for doc, rel in documents.values() if rel == relpath), None)
+            document = shared or cases.scheme_document(spec, scheme, seed, values)
+            if shared is None:
+                cases.write_case(out_dir, spec, run, seed, values, document, relpath, scheme)
+            documents[scheme.name] = (document, relpath)
+        prepared[run] = (seed, values, documents)
     return prepared
 
 
+def _task_arguments(spec, prepared, run, name):
+    """``(seed, values, document, case_file, source, law)`` of one (run, scheme)."""
+    seed, values, documents = prepared[run]
+    document, case_file = documents[name]
+    scheme = spec.scheme(name)
+    return seed, values, document, case_file, scheme.source, scheme.law
+
+
 def check_flyable(spec, prepared):
-    """Resolve run 0's case for every scenario (bad parameters fail before any flight)."""
-    document = prepared[0][2]
+    """Resolve run 0's case for every scheme (bad parameters fail before any flight)."""
     for scenario in spec.scenarios:
+        _, _, document, _, source, law = _task_arguments(spec, prepared, 0, scenario)
         try:
-            run_spec = flight_mod.resolve_document(document, scenario, spec.duration)
+            run_spec = flight_mod.resolve_document(document, source, spec.duration, law)
             closed_loop.ClosedLoop(run_spec)
         except (ValueError, OSError, KeyError, closed_loop.ComponentError) as err:
             raise spec_mod.SpecError(f'run 0 of {scenario} cannot be built from its case: '
@@ -183,9 +207,10 @@ def _submit_flights(client, spec, prepared, pending, dt):
     token = uuid.uuid4().hex[:8]
     futures = {}
     for run, scenario in pending:
-        seed, values, document, case_file = prepared[run]
+        seed, values, document, case_file, source, law = _task_arguments(spec, prepared, run,
+                                                                         scenario)
         future = client.submit(fly_task, run, scenario, seed, values, document, spec.duration,
-                               dt, spec.envelope_step, case_file,
+                               dt, spec.envelope_step, case_file, source, law,
                                key=f'fly-{scenario}-{run:05d}-{token}', pure=False)
         futures[future] = (run, scenario)
     return futures
@@ -198,7 +223,7 @@ def _collect(futures, spec, prepared, out_dir, progress):
         if future.status == 'finished':
             record = future.result()
         else:
-            seed, values, _, case_file = prepared[run]
+            seed, values, _, case_file, _, _ = _task_arguments(spec, prepared, run, scenario)
             record = failed_record(run, scenario, seed, values, case_file, future.exception())
         results.write_record(out_dir, record)
         progress.update(record['status'])
@@ -211,9 +236,12 @@ def _retain_worst(client, spec, out_dir, records, prepared):
     for scenario in spec.scenarios:
         for run in results.worst_runs(records, scenario, spec.worst_metric, spec.retain_worst):
             jobs.append((run, scenario))
-    futures = {client.submit(_fly_series, prepared[run][2], scenario, spec.duration,
-                             prepared[run][3], pure=False): (run, scenario)
-               for run, scenario in jobs}
+    futures = {}
+    for run, scenario in jobs:
+        _, _, document, case_file, source, law = _task_arguments(spec, prepared, run, scenario)
+        future = client.submit(_fly_series, document, source, spec.duration, case_file, law,
+                               pure=False)
+        futures[future] = (run, scenario)
     retained = []
     from distributed import as_completed  # noqa: PLC0415 (0.8 s, see the top)
     for future in as_completed(list(futures)):
@@ -229,9 +257,9 @@ def _retain_worst(client, spec, out_dir, records, prepared):
     return retained
 
 
-def _fly_series(document, scenario, duration, case_file):
+def _fly_series(document, scenario, duration, case_file, law=None):
     return flight_mod.fly(document, scenario, duration, keep_series=True,
-                          label=case_file).timeseries
+                          label=case_file, controller=law).timeseries
 
 
 def _previous_wall(out_dir):
@@ -284,7 +312,8 @@ def run_campaign(spec, out_dir, workers=None, scheduler=None, quiet=False):
         yaml.safe_dump(spec.to_document(), stream, sort_keys=False)
     prepared = prepare_cases(spec, out_dir)
     check_flyable(spec, prepared)
-    dt = flight_mod.resolve_document(prepared[0][2], spec.scenarios[0], spec.duration).dt
+    first = _task_arguments(spec, prepared, 0, spec.scenarios[0])
+    dt = flight_mod.resolve_document(first[2], first[4], spec.duration, first[5]).dt
     done = results.completed_keys(out_dir)
     pending = [(run, scenario) for run in range(spec.runs) for scenario in spec.scenarios
                if (run, scenario) not in done]

@@ -42,14 +42,24 @@ from rlv_bringup.core import scenarios
 from rlv_common.core import params as params_mod
 import yaml
 
-DISTRIBUTIONS = ('normal', 'uniform', 'list')
+from rlv_campaign import profiles
+
+DISTRIBUTIONS = ('normal', 'uniform', 'log_uniform', 'list')
 APPLY_MODES = ('value', 'add', 'scale')
 TRUNCATION_SIGMA = 3.0
 TORQUE_LIMIT_SCALE_KEY = 'actuator.torque_limit_scale'
 DERIVED_KEYS = (TORQUE_LIMIT_SCALE_KEY,)
 DEFAULT_SCENARIOS = ('proposed', 'steso', 'compared')
+SCENARIO_FIELDS = ('name', 'from', 'set', 'description')
+SWEEP_FIELDS = ('key', 'bins', 'scale')
+SWEEP_SCALES = ('linear', 'log')
+DEFAULT_SWEEP_BINS = 8
+# The plant's sensor-noise realisation: set per run (paired) when the plant declares it.
+SENSOR_SEED_KEY = 'rlv_plant.sensors.seed'
+LAW_KEYS = ('outer_controller.law', 'inner_controller.law')
 DEFAULTS = {
     'base': 'paper',
+    'profile': None,
     'scenarios': list(DEFAULT_SCENARIOS),
     'runs': 100,
     'seed': 0,
@@ -58,6 +68,8 @@ DEFAULTS = {
     'worst_metric': 'max_abs_attitude_error_deg.gamma',
     'envelope_step': 1.0,
     'dispersions': [],
+    'sweep': None,
+    'description': '',
 }
 DISPERSION_FIELDS = ('key', 'distribution', 'mean', 'sigma', 'bounds', 'values', 'apply',
                      'description')
@@ -109,6 +121,55 @@ def _finite_or_none(value):
 
 
 @dataclasses.dataclass(frozen=True)
+class Scenario:
+    """One scheme a campaign flies: a named scenario, or a variant of one.
+
+    ``source`` is the named scenario (observer and law, `rlv_bringup.core.scenarios`) and
+    ``settings`` the ``(key, value)`` pairs the variant writes into every run's parameter
+    document before the dispersions are applied (empty for a named scenario).
+    """
+
+    name: str
+    source: str
+    settings: tuple = ()
+    description: str = ''
+
+    @property
+    def is_variant(self):
+        """True when the scheme changes its source scenario's parameters or name."""
+        return bool(self.settings) or self.name != self.source
+
+    @property
+    def law(self):
+        """The control law the variant sets (``outer_controller.law``), else None."""
+        laws = {value for key, value in self.settings if key in LAW_KEYS}
+        return laws.pop() if laws else None
+
+    def as_entry(self):
+        """The campaign-file entry: the bare name, or ``{name, from, set}``."""
+        if not self.is_variant:
+            return self.name
+        entry = {'name': self.name, 'from': self.source,
+                 'set': {key: value for key, value in self.settings}}
+        if self.description:
+            entry['description'] = self.description
+        return entry
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    """The dispersion a sweep campaign varies: the report bins the runs by its value."""
+
+    key: str
+    bins: int
+    scale: str
+
+    def as_dict(self):
+        """JSON-ready form (campaign.json, campaign.yaml)."""
+        return {'key': self.key, 'bins': self.bins, 'scale': self.scale}
+
+
+@dataclasses.dataclass(frozen=True)
 class CampaignSpec:
     """A validated campaign (see the module docstring for the file format)."""
 
@@ -123,6 +184,21 @@ class CampaignSpec:
     worst_metric: str
     envelope_step: float
     dispersions: tuple
+    scheme_definitions: tuple = ()
+    profile: str = None
+    sweep: Sweep = None
+    description: str = ''
+
+    def scheme(self, name):
+        """The `Scenario` of the scheme named ``name``."""
+        return next(s for s in self.scheme_definitions if s.name == name)
+
+    @property
+    def sets_sensor_seed(self):
+        """True when every run gets its own `SENSOR_SEED_KEY` (declared, not dispersed)."""
+        dispersed = {d.key for d in self.dispersions}
+        return (SENSOR_SEED_KEY in valid_keys(self.base_document)
+                and SENSOR_SEED_KEY not in dispersed)
 
     def with_overrides(self, runs=None, seed=None, duration=None):
         """A copy with the CLI's ``--runs``, ``--seed``, ``--duration`` applied (validated)."""
@@ -141,13 +217,18 @@ class CampaignSpec:
 
     def to_document(self):
         """A campaign-file document that `parse` turns back into this spec (for --resume)."""
-        return {
-            'base': self.base_path, 'scenarios': list(self.scenarios),
+        document = {
+            'base': self.base_path, 'profile': self.profile,
+            'scenarios': [s.as_entry() for s in self.scheme_definitions],
             'runs': self.runs, 'seed': self.seed, 'duration': self.duration,
             'retain_worst': self.retain_worst, 'worst_metric': self.worst_metric,
             'envelope_step': self.envelope_step,
             'dispersions': [d.as_dict() for d in self.dispersions],
+            'sweep': self.sweep.as_dict() if self.sweep else None,
         }
+        if self.description:
+            document['description'] = self.description
+        return document
 
 
 def _positive_int(value, name):
@@ -305,9 +386,12 @@ def parse_dispersion(entry, keys, position):
         if not low < high:
             raise SpecError(f'{where}: bounds exclude the +-3 sigma interval around the mean')
         fields.update(mean=mean, sigma=sigma)
-    elif kind == 'uniform':
+    elif kind in ('uniform', 'log_uniform'):
         if not (math.isfinite(low) and math.isfinite(high)):
-            raise SpecError(f'{where}: uniform distribution needs finite bounds [low, high]')
+            raise SpecError(f'{where}: {kind} distribution needs finite bounds [low, high]')
+        if kind == 'log_uniform' and low <= 0.0:
+            raise SpecError(f'{where}: log_uniform distribution needs bounds > 0, got '
+                            f'[{low}, {high}]')
     else:
         values = entry.get('values')
         if not isinstance(values, (list, tuple)) or not values:
@@ -332,25 +416,24 @@ def parse(document, path='<campaign>', campaign_dir='.'):
         base_document = read_document(base_path)
     except ValueError as err:
         raise SpecError(str(err)) from None
-    names = merged['scenarios']
-    if not isinstance(names, list) or not names:
-        raise SpecError(f'scenarios must be a non-empty list, got {names!r}')
-    for name in names:
-        if name not in scenarios.SCENARIOS:
-            hint = _closest(str(name), scenarios.SCENARIOS)
-            raise SpecError(f'unknown scenario {name!r}; choose from '
-                            f'{list(scenarios.SCENARIOS)}{hint}')
-    if len(set(names)) != len(names):
-        raise SpecError(f'scenarios must be unique, got {names!r}')
+    profile = _resolve_profile(merged['profile'], campaign_dir)
+    if profile is not None:
+        try:
+            base_document = profiles.apply_profile(base_document, profile)
+        except ValueError as err:
+            raise SpecError(f'profile {merged["profile"]!r}: {err}') from None
+    keys = valid_keys(base_document)
+    definitions = parse_scenarios(merged['scenarios'], keys)
+    names = [d.name for d in definitions]
     entries = merged['dispersions']
     if not isinstance(entries, list):
         raise SpecError(f'dispersions must be a list, got {entries!r}')
-    keys = valid_keys(base_document)
     dispersions = tuple(parse_dispersion(entry, keys, i) for i, entry in enumerate(entries))
     seen = [d.key for d in dispersions]
     duplicates = sorted({k for k in seen if seen.count(k) > 1})
     if duplicates:
         raise SpecError(f'dispersion keys appear twice: {duplicates}')
+    sweep = parse_sweep(merged['sweep'], dispersions)
     retain = merged['retain_worst']
     if isinstance(retain, bool) or not isinstance(retain, int) or retain < 0:
         raise SpecError(f'retain_worst must be an integer >= 0, got {retain!r}')
@@ -364,7 +447,117 @@ def parse(document, path='<campaign>', campaign_dir='.'):
         duration=_positive_float(merged['duration'], 'duration'), retain_worst=retain,
         worst_metric=merged['worst_metric'],
         envelope_step=_positive_float(merged['envelope_step'], 'envelope_step'),
-        dispersions=dispersions)
+        dispersions=dispersions, scheme_definitions=definitions, profile=profile,
+        sweep=sweep, description=str(merged['description'] or ''))
+
+
+def _resolve_profile(profile, campaign_dir):
+    """A profile name (`rlv_campaign.profiles.PROFILES`) or the absolute path of an
+    overlay file (a path is relative to the campaign file); None for no profile."""
+    if profile is None:
+        return None
+    if not isinstance(profile, str) or not profile:
+        raise SpecError(f'profile must be a profile name or an overlay file, got {profile!r}')
+    if profile.endswith(('.yaml', '.yml')):
+        path = profile if os.path.isabs(profile) else os.path.join(campaign_dir, profile)
+        if not os.path.isfile(path):
+            raise SpecError(f'profile overlay file not found: {path}')
+        return os.path.abspath(path)
+    known = profiles.available_profiles()
+    if profile not in known:
+        raise SpecError(f'unknown profile {profile!r}; choose one of {known} or an overlay '
+                        f'file (.yaml){_closest(profile, known)}')
+    return profile
+
+
+def _check_setting(key, value, keys, where):
+    """``(node, param, index)`` of one ``set`` entry of a variant, validated."""
+    match = _KEY_PATTERN.match(key) if isinstance(key, str) else None
+    base_key = match and f"{match['node']}.{match['param']}"
+    if not match or base_key not in keys:
+        raise SpecError(f'{where}: unknown key {key!r}{_closest(base_key or str(key), keys)}')
+    base = keys[base_key]
+    index = -1 if match['index'] is None else int(match['index'])
+    if index >= 0 and (not isinstance(base, list) or index >= len(base)):
+        raise SpecError(f'{where}: {key!r}: {base_key} has no element {index}')
+    if isinstance(value, dict) or value is None:
+        raise SpecError(f'{where}: {key!r} needs a value (number, string, bool or list), '
+                        f'got {value!r}')
+    return match['node'], match['param'], index
+
+
+def parse_scenario(entry, keys, position):
+    """One `Scenario` from a ``scenarios:`` entry (a name, or ``{name, from, set}``)."""
+    named = tuple(scenarios.SCENARIOS)
+    if isinstance(entry, str):
+        if entry not in scenarios.SCENARIOS:
+            raise SpecError(f'unknown scenario {entry!r}; choose from {list(named)} or a '
+                            f'variant {{name, from, set}}{_closest(entry, named)}')
+        return Scenario(entry, entry)
+    where = f'scenarios[{position}]'
+    if not isinstance(entry, dict):
+        raise SpecError(f'{where} must be a scenario name or a mapping {{name, from, set}}, '
+                        f'got {entry!r}')
+    _check_fields(entry, SCENARIO_FIELDS, where)
+    name = entry.get('name')
+    if not isinstance(name, str) or not re.fullmatch(r'[A-Za-z0-9][\w.+-]*', name):
+        raise SpecError(f'{where}: name must be a word (letters, digits, _ . + -), got '
+                        f'{name!r}')
+    where = f'scenario {name!r}'
+    source = entry.get('from')
+    if source not in scenarios.SCENARIOS:
+        raise SpecError(f'{where}: from must name a scenario of {list(named)}, got '
+                        f'{source!r}{_closest(str(source), named)}')
+    settings = entry.get('set') or {}
+    if not isinstance(settings, dict):
+        raise SpecError(f'{where}: set must be a mapping {{key: value}}, got {settings!r}')
+    for key, value in settings.items():
+        _check_setting(key, value, keys, where)
+    laws = {settings[k] for k in LAW_KEYS if k in settings}
+    if len(laws) > 1:
+        # The run resolution writes one law into both controller blocks.
+        raise SpecError(f'{where}: outer_controller.law and inner_controller.law must be '
+                        f'equal (one law per scheme), got {sorted(map(str, laws))}')
+    return Scenario(name, source, tuple(settings.items()),
+                    str(entry.get('description', '')))
+
+
+def parse_scenarios(entries, keys):
+    """The validated `Scenario` tuple of a ``scenarios:`` list (names unique)."""
+    if not isinstance(entries, list) or not entries:
+        raise SpecError(f'scenarios must be a non-empty list, got {entries!r}')
+    definitions = tuple(parse_scenario(e, keys, i) for i, e in enumerate(entries))
+    names = [d.name for d in definitions]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise SpecError(f'scenario names must be unique, got {duplicates} twice')
+    return definitions
+
+
+def parse_sweep(entry, dispersions):
+    """The `Sweep` of a campaign (None without one); its key must be dispersed."""
+    if entry is None:
+        return None
+    if isinstance(entry, str):
+        entry = {'key': entry}
+    if not isinstance(entry, dict):
+        raise SpecError(f'sweep must be a dispersion key or {{key, bins, scale}}, got {entry!r}')
+    _check_fields(entry, SWEEP_FIELDS, 'sweep')
+    by_key = {d.key: d for d in dispersions}
+    key = entry.get('key')
+    if key not in by_key:
+        raise SpecError(f'sweep key {key!r} is not one of the dispersions'
+                        f'{_closest(str(key), by_key)}')
+    bins = entry.get('bins', DEFAULT_SWEEP_BINS)
+    if isinstance(bins, bool) or not isinstance(bins, int) or bins < 1:
+        raise SpecError(f'sweep bins must be an integer >= 1, got {bins!r}')
+    default_scale = 'log' if by_key[key].distribution == 'log_uniform' else 'linear'
+    scale = entry.get('scale', default_scale)
+    if scale not in SWEEP_SCALES:
+        raise SpecError(f'sweep scale must be one of {list(SWEEP_SCALES)}, got {scale!r}')
+    if scale == 'log' and by_key[key].low <= 0.0:
+        raise SpecError(f'sweep {key!r}: a log scale needs values > 0')
+    return Sweep(key, bins, scale)
 
 
 def load(path):

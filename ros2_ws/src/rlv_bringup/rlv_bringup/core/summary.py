@@ -26,7 +26,7 @@ from rlv_common.core.angles import wrap_angle
 from rlv_bringup.core import timeseries as tsc
 
 # Incremented whenever a field is added, removed or changes meaning (docs/summary-schema.md).
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 # Convergence bands (docs/summary-schema.md). Chosen once from the quantities' scales, not
 # from the paper's results: 0.1 deg on the attitude error norm (the paper's Table 4 errors
@@ -53,6 +53,12 @@ ORIGIN_TRANSIENT = 'initial_transient'
 ORIGIN_MANOEUVRE = 'manoeuvre'
 ORIGIN_CRUISE = 'cruise'
 ORIGIN_NOT_CONVERGED = 'not_converged'
+# Chattering and smoothness (`chattering`, `estimate_smoothness`): the share of a signal's
+# power above this frequency; at dt = 0.01 s (Nyquist 50 Hz) the loops' bandwidths, the
+# disturbance (< 0.2 Hz) and the guidance manoeuvres lie far below it.
+SMOOTHNESS_CUTOFF_HZ = 10.0
+# Relative rms below which a detrended signal counts as without variation (rounding level).
+VARIATION_RTOL = 1e-9
 AXES_ATTITUDE = ('alpha', 'beta', 'gamma')
 AXES_RATE = ('wx', 'wy', 'wz')
 AXES_XYZ = ('x', 'y', 'z')
@@ -563,6 +569,95 @@ def _peak_flight(series):
     return peak
 
 
+def _finite_prefix(values):
+    """The leading rows of ``values`` (n, m) up to the first row with a non-finite value."""
+    bad = np.flatnonzero(~np.all(np.isfinite(values), axis=1))
+    return values[:bad[0]] if bad.size else values
+
+
+def total_variation_per_s(values, dt):
+    """Per column ``sum_k |x_k - x_(k-1)| / ((n - 1) dt)``: the mean rate of change of the
+    signal's magnitude, e.g. ``4 A f`` for ``A sin(2 pi f t)`` over whole periods.
+
+    ``values`` is (n, m); NaN per column when n < 2.
+    """
+    values = np.asarray(values, dtype=float)
+    if values.shape[0] < 2:
+        return np.full(values.shape[1], np.nan)
+    return np.abs(np.diff(values, axis=0)).sum(axis=0) / ((values.shape[0] - 1) * dt)
+
+
+def power_fraction_above(values, dt, cutoff_hz=SMOOTHNESS_CUTOFF_HZ):
+    """Per column the fraction of the power of the linearly detrended signal above
+    ``cutoff_hz``: ``sum_{f > cutoff} |X(f)|^2 / sum_{f > 0} |X(f)|^2`` of its real FFT.
+
+    The least-squares line is removed first so that a ramp or an offset (a slow manoeuvre, a
+    bias) does not count as low-frequency power. A signal without variation gives 0. NaN per
+    column when n < 4.
+    """
+    values = np.asarray(values, dtype=float)
+    n = values.shape[0]
+    if n < 4:
+        return np.full(values.shape[1], np.nan)
+    k = np.arange(n, dtype=float)
+    design = np.column_stack((np.ones(n), k - k.mean()))
+    coefficients, *_ = np.linalg.lstsq(design, values, rcond=None)
+    residual = values - design @ coefficients
+    power = np.abs(np.fft.rfft(residual, axis=0)) ** 2
+    frequency = np.fft.rfftfreq(n, dt)
+    total = power[frequency > 0.0].sum(axis=0)
+    above = power[frequency > cutoff_hz].sum(axis=0)
+    # A residual at the rounding level of the signal (a constant, an exact line) is no
+    # variation: its spectrum is that of the rounding errors.
+    scale = np.sqrt(np.mean(values ** 2, axis=0))
+    varies = np.sqrt(np.mean(residual ** 2, axis=0)) > VARIATION_RTOL * scale
+    with np.errstate(invalid='ignore', divide='ignore'):
+        return np.where(varies & (total > 0.0),
+                        above / np.where(total > 0.0, total, 1.0), 0.0)
+
+
+def _smoothness(values, dt, tv_key, power_key):
+    values = _finite_prefix(values)
+    return {tv_key: _per_axis(total_variation_per_s(values, dt), AXES_XYZ),
+            power_key: _per_axis(power_fraction_above(values, dt), AXES_XYZ)}
+
+
+def _smoothness_windows(t, values, dt, start_s, tv_key, power_key):
+    """`_smoothness` over ``t >= start_s`` (all None without a start) and over the whole run
+    (under ``whole_run``)."""
+    if start_s is None:
+        block = {tv_key: _per_axis([math.nan] * 3, AXES_XYZ),
+                 power_key: _per_axis([math.nan] * 3, AXES_XYZ)}
+    else:
+        block = _smoothness(values[t >= start_s], dt, tv_key, power_key)
+    return {'from_s': start_s, 'cutoff_hz': SMOOTHNESS_CUTOFF_HZ, **block,
+            'whole_run': _smoothness(values, dt, tv_key, power_key)}
+
+
+def chattering_block(series, t, dt, start_s):
+    """Chattering of the commanded torque ``M`` (docs/summary-schema.md, "Chattering"):
+    per axis its total variation per second [N m/s] and the fraction of its power above
+    `SMOOTHNESS_CUTOFF_HZ`, over ``t >= start_s`` (the end of the initial transient) and
+    over the whole run."""
+    return _smoothness_windows(t, series.columns_array(tsc.TORQUE_COLUMNS), dt, start_s,
+                               'torque_total_variation_per_s',
+                               'torque_power_above_10hz_fraction')
+
+
+def estimate_smoothness_block(series, t, dt, start_s):
+    """The same two figures for the observers' outputs ``Df_hat`` [rad/s^2] and
+    ``Dd_hat`` [rad/s^3]: how smooth the estimate the controller is fed is (the sigmoid of
+    the SESO against the sign function of the STESO); None where a column is missing."""
+    block = {}
+    for loop, columns in (('outer', tsc.OUTER_ESTIMATE_COLUMNS),
+                          ('inner', tsc.INNER_ESTIMATE_COLUMNS)):
+        values = (series.columns_array(columns) if all(c in series for c in columns)
+                  else np.full((len(t), 3), np.nan))
+        block[loop] = _smoothness_windows(t, values, dt, start_s, 'total_variation_per_s',
+                                          'power_above_10hz_fraction')
+    return block
+
+
 def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
     """Summary dict of a run (schema in ``docs/summary-schema.md``).
 
@@ -648,6 +743,8 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
             'inner': _observer_error(timeseries, tsc.INNER_ESTIMATE_COLUMNS,
                                      tsc.INNER_TRUTH_COLUMNS, after_mask),
         },
+        'chattering': chattering_block(timeseries, t, dt, torque_end),
+        'estimate_smoothness': estimate_smoothness_block(timeseries, t, dt, torque_end),
         'end': _end_state(timeseries),
         'flight': _peak_flight(timeseries),
         'finite': bool(np.all(np.isfinite(attitude)) and np.all(np.isfinite(rates))
