@@ -1,0 +1,38 @@
+# Study sweep: disturbance torque amplitude 1e4 .. 4e5 N m (every axis the same amplitude,
+# uniform in log), on top of the nominal dispersions; the report bins it (claims 1, 3, 4, 5).
+# 1000 runs x 3 schemes x 30 s.
+base: paper                        # ros2_ws/src/rlv_bringup/config/paper.yaml
+seed: 2019
+retain_worst: 2                    # full time series of the 2 worst runs per scheme
+worst_metric: max_abs_attitude_error_after_convergence_deg.gamma
+envelope_step: 1.0                 # s
+scenarios: [proposed, steso, compared]
+runs: 1000                         # per scheme
+duration: 30.0                     # s
+sweep: {key: rlv_plant.disturbance.amplitude, bins: 8, scale: log}
+dispersions:
+  - {key: rlv_plant.disturbance.amplitude, distribution: log_uniform, bounds: [1.0e+4, 4.0e+5]}
+  # Plant inertia per axis (J = J0 * scale; the controllers and observers keep J0).
+  - {key: 'rlv_plant.uncertainty.inertia_scale[0]', distribution: normal, mean: 1.0, sigma: 0.1}
+  - {key: 'rlv_plant.uncertainty.inertia_scale[1]', distribution: normal, mean: 1.0, sigma: 0.1}
+  - {key: 'rlv_plant.uncertainty.inertia_scale[2]', distribution: normal, mean: 1.0, sigma: 0.1}
+  # Aerodynamic coefficient scales, damping, density.
+  - {key: rlv_plant.uncertainty.cl_scale, distribution: normal, mean: 1.0, sigma: 0.05}
+  - {key: rlv_plant.uncertainty.cd_scale, distribution: normal, mean: 1.0, sigma: 0.05}
+  - {key: rlv_plant.uncertainty.pitch_moment_scale, distribution: normal, mean: 1.0, sigma: 0.1}
+  - {key: rlv_plant.uncertainty.damping_scale, distribution: uniform, bounds: [0.7, 1.3]}
+  - {key: rlv_plant.atmosphere.density_scale, distribution: normal, mean: 1.0, sigma: 0.05}
+  # Initial attitude [deg] and body-rate [deg/s] errors.
+  - {key: 'rlv_plant.initial.attitude_deg[0]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  - {key: 'rlv_plant.initial.attitude_deg[1]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  - {key: 'rlv_plant.initial.attitude_deg[2]', distribution: normal, mean: 0.0, sigma: 1.0, apply: add}
+  - {key: 'rlv_plant.initial.angular_velocity_deg_s[0]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  - {key: 'rlv_plant.initial.angular_velocity_deg_s[1]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  - {key: 'rlv_plant.initial.angular_velocity_deg_s[2]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  # Disturbance frequency and phases.
+  - {key: rlv_plant.disturbance.angular_frequency, distribution: uniform, bounds: [0.5, 2.0], apply: scale}
+  - {key: 'rlv_plant.disturbance.phase[0]', distribution: uniform, bounds: [0.0, 6.283185307179586]}
+  - {key: 'rlv_plant.disturbance.phase[1]', distribution: uniform, bounds: [0.0, 6.283185307179586]}
+  - {key: 'rlv_plant.disturbance.phase[2]', distribution: uniform, bounds: [0.0, 6.283185307179586]}
+  # Actuator limit (plant and inner controller together; outer acceleration limit follows).
+  - {key: actuator.torque_limit_scale, distribution: list, values: [0.8, 0.9, 1.0, 1.1]}

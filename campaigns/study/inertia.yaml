@@ -1,0 +1,43 @@
+# Study sweep: plant inertia mismatch J/J0 0.5 .. 2 on all three axes together (uniform in
+# log; the controllers and observers keep J0), on top of the other nominal dispersions; with
+# the law variants most exposed to it. 1000 runs x 6 schemes x 30 s.
+base: paper                        # ros2_ws/src/rlv_bringup/config/paper.yaml
+seed: 2019
+retain_worst: 2                    # full time series of the 2 worst runs per scheme
+worst_metric: max_abs_attitude_error_after_convergence_deg.gamma
+envelope_step: 1.0                 # s
+scenarios:
+  - proposed
+  - steso
+  - compared
+  # Law variants most exposed to inertia mismatch (the implicit deadbeat branch assumes J0).
+  - {name: linear, from: proposed, set: {outer_controller.law: linear, inner_controller.law: linear}}
+  - {name: explicit, from: proposed, set: {outer_controller.discretization: explicit, inner_controller.discretization: explicit}}
+  - {name: implicit_h1, from: proposed, set: {outer_controller.implicit_horizon: 1.0}}
+runs: 1000                         # per scheme
+duration: 30.0                     # s
+sweep: {key: rlv_plant.uncertainty.inertia_scale, bins: 8, scale: log}
+dispersions:
+  - {key: rlv_plant.uncertainty.inertia_scale, distribution: log_uniform, bounds: [0.5, 2.0]}
+  # Aerodynamic coefficient scales, damping, density.
+  - {key: rlv_plant.uncertainty.cl_scale, distribution: normal, mean: 1.0, sigma: 0.05}
+  - {key: rlv_plant.uncertainty.cd_scale, distribution: normal, mean: 1.0, sigma: 0.05}
+  - {key: rlv_plant.uncertainty.pitch_moment_scale, distribution: normal, mean: 1.0, sigma: 0.1}
+  - {key: rlv_plant.uncertainty.damping_scale, distribution: uniform, bounds: [0.7, 1.3]}
+  - {key: rlv_plant.atmosphere.density_scale, distribution: normal, mean: 1.0, sigma: 0.05}
+  # Initial attitude [deg] and body-rate [deg/s] errors.
+  - {key: 'rlv_plant.initial.attitude_deg[0]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  - {key: 'rlv_plant.initial.attitude_deg[1]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  - {key: 'rlv_plant.initial.attitude_deg[2]', distribution: normal, mean: 0.0, sigma: 1.0, apply: add}
+  - {key: 'rlv_plant.initial.angular_velocity_deg_s[0]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  - {key: 'rlv_plant.initial.angular_velocity_deg_s[1]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  - {key: 'rlv_plant.initial.angular_velocity_deg_s[2]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
+  # Disturbance amplitude (scale of the paper's per-axis amplitudes).
+  - {key: rlv_plant.disturbance.amplitude, distribution: uniform, bounds: [0.5, 2.0], apply: scale}
+  # Disturbance frequency and phases.
+  - {key: rlv_plant.disturbance.angular_frequency, distribution: uniform, bounds: [0.5, 2.0], apply: scale}
+  - {key: 'rlv_plant.disturbance.phase[0]', distribution: uniform, bounds: [0.0, 6.283185307179586]}
+  - {key: 'rlv_plant.disturbance.phase[1]', distribution: uniform, bounds: [0.0, 6.283185307179586]}
+  - {key: 'rlv_plant.disturbance.phase[2]', distribution: uniform, bounds: [0.0, 6.283185307179586]}
+  # Actuator limit (plant and inner controller together; outer acceleration limit follows).
+  - {key: actuator.torque_limit_scale, distribution: list, values: [0.8, 0.9, 1.0, 1.1]}
