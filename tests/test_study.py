@@ -44,6 +44,7 @@ AMPLITUDE_SWEEP = {'key': 'rlv_plant.disturbance.amplitude', 'distribution': 'lo
     ({'scenarios': [{'name': 'x', 'from': 'proposed',
                      'set': {'rlv_plant.torque_limit[3]': 1.0}}]}, 'has no element 3'),
     ({'profile': 'realistc'}, "unknown profile 'realistc'"),
+    ({'profile': 'paper', 'scenarios': ['propsed']}, "did you mean 'proposed'"),
     ({'profile': 'missing.yaml'}, 'profile overlay file not found'),
     ({'dispersions': [AMPLITUDE_SWEEP], 'sweep': 'rlv_plant.disturbance.amplitud'},
      "did you mean 'rlv_plant.disturbance.amplitude'"),
@@ -284,3 +285,24 @@ def test_study_run_again_resumes_without_flying(study):
     rows = read_rows(study['out'] / 'tiny_sweep')
     assert len(rows) == 12
     assert math.isfinite(rows[0]['dispersion.rlv_plant.disturbance.amplitude'])
+
+
+# Keys the study's campaign files use that other parts of the stack declare (plant sensors,
+# law variants); a branch without them skips the file, naming the key, instead of passing.
+PENDING = ('rlv_plant.sensors.', 'rate_command_derivative', 'shaping', "scenario 'linear'",
+           "profile 'realistic'")
+
+
+@pytest.mark.parametrize('name', ['nominal', 'nominal_laws', 'disturbance', 'noise', 'inertia'])
+def test_shipped_study_campaigns_parse_with_at_least_1000_paired_runs(name):
+    from campaign_helpers import REPO_ROOT_CAMPAIGN  # noqa: PLC0415
+    path = os.path.join(REPO_ROOT_CAMPAIGN, 'campaigns', 'study', f'{name}.yaml')
+    try:
+        parsed = spec.load(path)
+    except spec.SpecError as err:
+        if any(word in str(err) for word in PENDING):
+            pytest.skip(f'{name}.yaml needs what this tree does not declare yet: {err}')
+        raise
+    assert parsed.runs >= 1000
+    assert {'proposed', 'steso', 'compared'} <= set(parsed.scenarios) or name == 'nominal_laws'
+    assert (parsed.sweep is not None) == (name in ('disturbance', 'noise', 'inertia'))

@@ -11,7 +11,7 @@ scenarios:
   - steso
   - compared
   # Law variants most exposed to inertia mismatch (the implicit deadbeat branch assumes J0).
-  - {name: linear, from: proposed, set: {outer_controller.law: linear, inner_controller.law: linear}}
+  - linear                         # SESO + the classical baseline law (docs/controllers.md)
   - {name: explicit, from: proposed, set: {outer_controller.discretization: explicit, inner_controller.discretization: explicit}}
   - {name: implicit_h1, from: proposed, set: {outer_controller.implicit_horizon: 1.0}}
 runs: 1000                         # per scheme
@@ -20,11 +20,11 @@ sweep: {key: rlv_plant.uncertainty.inertia_scale, bins: 8, scale: log}
 dispersions:
   - {key: rlv_plant.uncertainty.inertia_scale, distribution: log_uniform, bounds: [0.5, 2.0]}
   # Aerodynamic coefficient scales, damping, density.
-  - {key: rlv_plant.uncertainty.cl_scale, distribution: normal, mean: 1.0, sigma: 0.05}
-  - {key: rlv_plant.uncertainty.cd_scale, distribution: normal, mean: 1.0, sigma: 0.05}
-  - {key: rlv_plant.uncertainty.pitch_moment_scale, distribution: normal, mean: 1.0, sigma: 0.1}
-  - {key: rlv_plant.uncertainty.damping_scale, distribution: uniform, bounds: [0.7, 1.3]}
-  - {key: rlv_plant.atmosphere.density_scale, distribution: normal, mean: 1.0, sigma: 0.05}
+  - {key: rlv_plant.uncertainty.cl_scale, distribution: normal, mean: 1.0, sigma: 0.05, apply: scale}
+  - {key: rlv_plant.uncertainty.cd_scale, distribution: normal, mean: 1.0, sigma: 0.05, apply: scale}
+  - {key: rlv_plant.uncertainty.pitch_moment_scale, distribution: normal, mean: 1.0, sigma: 0.1, apply: scale}
+  - {key: rlv_plant.uncertainty.damping_scale, distribution: uniform, bounds: [0.7, 1.3], apply: scale}
+  - {key: rlv_plant.atmosphere.density_scale, distribution: normal, mean: 1.0, sigma: 0.05, apply: scale}
   # Initial attitude [deg] and body-rate [deg/s] errors.
   - {key: 'rlv_plant.initial.attitude_deg[0]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
   - {key: 'rlv_plant.initial.attitude_deg[1]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}

@@ -14,16 +14,17 @@ duration: 30.0                     # s
 sweep: {key: rlv_plant.sensors.noise_scale, bins: 8, scale: linear}
 dispersions:
   - {key: rlv_plant.sensors.noise_scale, distribution: uniform, bounds: [0.0, 4.0]}
-  # Plant inertia per axis (J = J0 * scale; the controllers and observers keep J0).
-  - {key: 'rlv_plant.uncertainty.inertia_scale[0]', distribution: normal, mean: 1.0, sigma: 0.1}
-  - {key: 'rlv_plant.uncertainty.inertia_scale[1]', distribution: normal, mean: 1.0, sigma: 0.1}
-  - {key: 'rlv_plant.uncertainty.inertia_scale[2]', distribution: normal, mean: 1.0, sigma: 0.1}
+  # Plant inertia per axis (J = J0 * scale; the controllers and observers keep J0). The
+  # uncertainty and density draws scale the base value (1 in paper.yaml, a profile's value).
+  - {key: 'rlv_plant.uncertainty.inertia_scale[0]', distribution: normal, mean: 1.0, sigma: 0.1, apply: scale}
+  - {key: 'rlv_plant.uncertainty.inertia_scale[1]', distribution: normal, mean: 1.0, sigma: 0.1, apply: scale}
+  - {key: 'rlv_plant.uncertainty.inertia_scale[2]', distribution: normal, mean: 1.0, sigma: 0.1, apply: scale}
   # Aerodynamic coefficient scales, damping, density.
-  - {key: rlv_plant.uncertainty.cl_scale, distribution: normal, mean: 1.0, sigma: 0.05}
-  - {key: rlv_plant.uncertainty.cd_scale, distribution: normal, mean: 1.0, sigma: 0.05}
-  - {key: rlv_plant.uncertainty.pitch_moment_scale, distribution: normal, mean: 1.0, sigma: 0.1}
-  - {key: rlv_plant.uncertainty.damping_scale, distribution: uniform, bounds: [0.7, 1.3]}
-  - {key: rlv_plant.atmosphere.density_scale, distribution: normal, mean: 1.0, sigma: 0.05}
+  - {key: rlv_plant.uncertainty.cl_scale, distribution: normal, mean: 1.0, sigma: 0.05, apply: scale}
+  - {key: rlv_plant.uncertainty.cd_scale, distribution: normal, mean: 1.0, sigma: 0.05, apply: scale}
+  - {key: rlv_plant.uncertainty.pitch_moment_scale, distribution: normal, mean: 1.0, sigma: 0.1, apply: scale}
+  - {key: rlv_plant.uncertainty.damping_scale, distribution: uniform, bounds: [0.7, 1.3], apply: scale}
+  - {key: rlv_plant.atmosphere.density_scale, distribution: normal, mean: 1.0, sigma: 0.05, apply: scale}
   # Initial attitude [deg] and body-rate [deg/s] errors.
   - {key: 'rlv_plant.initial.attitude_deg[0]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
   - {key: 'rlv_plant.initial.attitude_deg[1]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}

@@ -12,7 +12,7 @@ scenarios:
   # Law variants of the proposed scheme (docs/controllers.md): the classical baseline, the
   # paper-literal explicit law, the implicit law with h = dt, the explicit law with a smooth
   # rate-command derivative, and the outer shaping variants.
-  - {name: linear, from: proposed, set: {outer_controller.law: linear, inner_controller.law: linear}}
+  - linear                         # SESO + the classical baseline law (docs/controllers.md)
   - {name: explicit, from: proposed, set: {outer_controller.discretization: explicit, inner_controller.discretization: explicit}}
   - {name: implicit_h1, from: proposed, set: {outer_controller.implicit_horizon: 1.0}}
   - name: explicit_levant
@@ -21,21 +21,22 @@ scenarios:
   - name: explicit_command_filter
     from: proposed
     set: {outer_controller.discretization: explicit, inner_controller.discretization: explicit, outer_controller.rate_command_derivative: command_filter}
-  - {name: shaping_none, from: proposed, set: {outer_controller.shaping: none}}
+  - {name: no_acceleration_limit, from: proposed, set: {outer_controller.shaping: none}}
   - {name: shaped_reference, from: proposed, set: {outer_controller.shaping: shaped_reference}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
 dispersions:
-  # Plant inertia per axis (J = J0 * scale; the controllers and observers keep J0).
-  - {key: 'rlv_plant.uncertainty.inertia_scale[0]', distribution: normal, mean: 1.0, sigma: 0.1}
-  - {key: 'rlv_plant.uncertainty.inertia_scale[1]', distribution: normal, mean: 1.0, sigma: 0.1}
-  - {key: 'rlv_plant.uncertainty.inertia_scale[2]', distribution: normal, mean: 1.0, sigma: 0.1}
+  # Plant inertia per axis (J = J0 * scale; the controllers and observers keep J0). The
+  # uncertainty and density draws scale the base value (1 in paper.yaml, a profile's value).
+  - {key: 'rlv_plant.uncertainty.inertia_scale[0]', distribution: normal, mean: 1.0, sigma: 0.1, apply: scale}
+  - {key: 'rlv_plant.uncertainty.inertia_scale[1]', distribution: normal, mean: 1.0, sigma: 0.1, apply: scale}
+  - {key: 'rlv_plant.uncertainty.inertia_scale[2]', distribution: normal, mean: 1.0, sigma: 0.1, apply: scale}
   # Aerodynamic coefficient scales, damping, density.
-  - {key: rlv_plant.uncertainty.cl_scale, distribution: normal, mean: 1.0, sigma: 0.05}
-  - {key: rlv_plant.uncertainty.cd_scale, distribution: normal, mean: 1.0, sigma: 0.05}
-  - {key: rlv_plant.uncertainty.pitch_moment_scale, distribution: normal, mean: 1.0, sigma: 0.1}
-  - {key: rlv_plant.uncertainty.damping_scale, distribution: uniform, bounds: [0.7, 1.3]}
-  - {key: rlv_plant.atmosphere.density_scale, distribution: normal, mean: 1.0, sigma: 0.05}
+  - {key: rlv_plant.uncertainty.cl_scale, distribution: normal, mean: 1.0, sigma: 0.05, apply: scale}
+  - {key: rlv_plant.uncertainty.cd_scale, distribution: normal, mean: 1.0, sigma: 0.05, apply: scale}
+  - {key: rlv_plant.uncertainty.pitch_moment_scale, distribution: normal, mean: 1.0, sigma: 0.1, apply: scale}
+  - {key: rlv_plant.uncertainty.damping_scale, distribution: uniform, bounds: [0.7, 1.3], apply: scale}
+  - {key: rlv_plant.atmosphere.density_scale, distribution: normal, mean: 1.0, sigma: 0.05, apply: scale}
   # Initial attitude [deg] and body-rate [deg/s] errors.
   - {key: 'rlv_plant.initial.attitude_deg[0]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}
   - {key: 'rlv_plant.initial.attitude_deg[1]', distribution: normal, mean: 0.0, sigma: 0.5, apply: add}

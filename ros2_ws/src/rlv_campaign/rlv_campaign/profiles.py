@@ -6,8 +6,10 @@ A profile is a ROS 2 parameter file (node blocks with ``ros__parameters``) holdi
 keys it changes; `apply_profile(document, profile)` returns the base document with the
 overlay merged in: mappings merged key by key, every other value (numbers, strings, lists)
 replaced. A campaign names a profile with its top-level ``profile:`` field, either a shipped
-name (a file ``<name>.yaml`` under ``share/rlv_bringup/config/profiles``, e.g. ``realistic``)
-or the path of an overlay file. The merged document is what every case file holds, so a
+name (a file ``<name>.yaml`` under ``share/rlv_bringup/config/profiles``, e.g. ``realistic``;
+``paper`` is the base file itself) or the path of an overlay file. The overlay files are the
+ones ``scripts/run_sim.sh --profile`` reads; this module merges them into the nested YAML
+document a campaign's case files are written from. The merged document is what every case file holds, so a
 case re-flies without the profile.
 
 `overlay_for` is the one place that turns a profile name into its overlay, so that the
@@ -21,6 +23,8 @@ from rlv_common.core import params as params_mod
 import yaml
 
 PROFILES_DIR = 'profiles'
+# The paper's profile is the base file itself: no overlay.
+PAPER = 'paper'
 
 
 def profiles_dir():
@@ -31,9 +35,9 @@ def profiles_dir():
 def available_profiles():
     """Names of the shipped profiles (sorted; empty when none is installed)."""
     directory = profiles_dir()
-    if not os.path.isdir(directory):
-        return []
-    return sorted(name[:-5] for name in os.listdir(directory) if name.endswith('.yaml'))
+    shipped = (sorted(name[:-5] for name in os.listdir(directory) if name.endswith('.yaml'))
+               if os.path.isdir(directory) else [])
+    return [PAPER] + [name for name in shipped if name != PAPER]
 
 
 def overlay_for(profile):
@@ -59,5 +63,8 @@ def merge(base, overlay):
 
 
 def apply_profile(document, profile):
-    """The parameter document ``document`` with the overlay of ``profile`` applied."""
+    """The parameter document ``document`` with the overlay of ``profile`` applied
+    (``paper``: an unchanged copy)."""
+    if profile == PAPER:
+        return copy.deepcopy(document)
     return merge(document, overlay_for(profile))
