@@ -71,7 +71,7 @@ def _series(t, torque, df_hat):
 
 
 def test_blocks_measure_after_the_transient_and_over_the_whole_run():
-    t = _time(20.0)
+    t = _time(summary_mod.STEADY_FROM_S + 5.0)
     start = 5.0
     # A large swing before `start` (the transient), a 2 Hz sine of amplitude 100 after it.
     torque = np.where(t[:, None] < start, 4e5 * (-1.0) ** np.arange(len(t))[:, None],
@@ -91,7 +91,11 @@ def test_blocks_measure_after_the_transient_and_over_the_whole_run():
     assert outer['total_variation_per_s']['x'] == pytest.approx(4.0, rel=5e-3)
     assert outer['total_variation_per_s']['y'] == 0.0
     assert outer['power_above_10hz_fraction']['z'] == pytest.approx(0.01 / 1.01, rel=0.05)
+    steady = block['steady']
+    assert steady['from_s'] == summary_mod.STEADY_FROM_S
+    assert steady['torque_total_variation_per_s']['z'] == pytest.approx(4 * 100 * 2, rel=5e-3)
     unconverged = summary_mod.chattering_block(series, t, DT, None)
+    assert unconverged['steady'] == steady
     assert unconverged['torque_total_variation_per_s'] == {'x': None, 'y': None, 'z': None}
     assert unconverged['whole_run']['torque_total_variation_per_s']['x'] is not None
 

@@ -222,9 +222,9 @@ def test_too_few_pairs_give_no_verdict():
 @pytest.fixture(scope='module')
 def study(tmp_path_factory):
     directory = tmp_path_factory.mktemp('study')
-    files = [write_campaign(directory / 'tiny_nominal.yaml', runs=6, duration=12.0,
+    files = [write_campaign(directory / 'tiny_nominal.yaml', runs=6, duration=18.0,
                             scenarios=['proposed', 'steso', 'compared', EXPLICIT]),
-             write_campaign(directory / 'tiny_sweep.yaml', runs=6, duration=12.0,
+             write_campaign(directory / 'tiny_sweep.yaml', runs=6, duration=18.0,
                             scenarios=['proposed', 'steso'],
                             dispersions=[AMPLITUDE_SWEEP],
                             sweep={'key': AMPLITUDE_SWEEP['key'], 'bins': 2})]

@@ -101,22 +101,24 @@ METRICS = {m.name: m for m in (
            'rad/s', _column('observer_estimation_error.outer.after_convergence.rms')),
     Metric('inner_estimation_rms', 'Delta d estimation error, rms after convergence',
            'rad/s^2', _column('observer_estimation_error.inner.after_convergence.rms')),
-    Metric('outer_estimate_tv', 'Df_hat total variation per second, sum of axes',
-           'rad/s^2', _sum_of('estimate_smoothness.outer.total_variation_per_s', AXES_XYZ)),
-    Metric('inner_estimate_tv', 'Dd_hat total variation per second, sum of axes',
-           'rad/s^3', _sum_of('estimate_smoothness.inner.total_variation_per_s', AXES_XYZ)),
-    Metric('outer_estimate_hf', 'Df_hat power above 10 Hz, largest axis', '-',
-           _max_of('estimate_smoothness.outer.power_above_10hz_fraction', AXES_XYZ)),
-    Metric('inner_estimate_hf', 'Dd_hat power above 10 Hz, largest axis', '-',
-           _max_of('estimate_smoothness.inner.power_above_10hz_fraction', AXES_XYZ)),
+    Metric('outer_estimate_tv', 'Df_hat total variation per second (t >= 15 s), sum of axes',
+           'rad/s^2',
+           _sum_of('estimate_smoothness.outer.steady.total_variation_per_s', AXES_XYZ)),
+    Metric('inner_estimate_tv', 'Dd_hat total variation per second (t >= 15 s), sum of axes',
+           'rad/s^3',
+           _sum_of('estimate_smoothness.inner.steady.total_variation_per_s', AXES_XYZ)),
+    Metric('outer_estimate_hf', 'Df_hat power above 10 Hz (t >= 15 s), largest axis', '-',
+           _max_of('estimate_smoothness.outer.steady.power_above_10hz_fraction', AXES_XYZ)),
+    Metric('inner_estimate_hf', 'Dd_hat power above 10 Hz (t >= 15 s), largest axis', '-',
+           _max_of('estimate_smoothness.inner.steady.power_above_10hz_fraction', AXES_XYZ)),
     Metric('attitude_peak', 'max abs attitude error (Table 4), sum of alpha, beta, gamma',
            'deg', _sum_of('max_abs_attitude_error_deg', AXES_ATTITUDE)),
     Metric('attitude_after', 'max abs attitude error after convergence, sum of axes', 'deg',
            _sum_of('max_abs_attitude_error_after_convergence_deg', AXES_ATTITUDE)),
-    Metric('torque_tv', 'torque total variation per second after the transient, sum of '
-           'axes', 'N m/s', _sum_of('chattering.torque_total_variation_per_s', AXES_XYZ)),
-    Metric('torque_hf', 'torque power above 10 Hz after the transient, largest axis', '-',
-           _max_of('chattering.torque_power_above_10hz_fraction', AXES_XYZ)),
+    Metric('torque_tv', 'torque total variation per second (t >= 15 s), sum of axes',
+           'N m/s', _sum_of('chattering.steady.torque_total_variation_per_s', AXES_XYZ)),
+    Metric('torque_hf', 'torque power above 10 Hz (t >= 15 s), largest axis', '-',
+           _max_of('chattering.steady.torque_power_above_10hz_fraction', AXES_XYZ)),
     Metric('convergence_outer', 'outer convergence time', 's',
            _column('convergence_time_s.outer')),
     Metric('convergence_inner', 'inner convergence time (below 10 % of its peak)', 's',
@@ -159,8 +161,8 @@ CLAIMS = (
            PairedTest(1, 'inner_estimation_rms', 'steso'))),
     Claim(2, "SESO's output is smoother than STESO's under measurement noise (the sigmoid "
              'against the sign function)',
-          'total variation per second of the estimates after the transient, paired steso - '
-          'proposed, on campaigns with the sensors on',
+          'total variation per second of the estimates over t >= 15 s (the same window for '
+          'both schemes), paired steso - proposed, on campaigns with the sensors on',
           (PairedTest(2, 'outer_estimate_tv', 'steso', needs_sensors=True),
            PairedTest(2, 'inner_estimate_tv', 'steso', needs_sensors=True))),
     Claim(3, 'the proposed controller tracks better than the compared one',
@@ -175,7 +177,8 @@ CLAIMS = (
           f'the inner error never leaves its absolute band) against the paper '
           f'(bootstrap interval <= {TIME_TOLERANCE} x the paper)', ()),
     Claim(5, 'chattering is suppressed',
-          'torque total variation per second after the transient, paired other - proposed, '
+          'torque total variation per second over t >= 15 s (the same window for every '
+          'scheme, also one that never converges), paired other - proposed, '
           f'other = {", ".join(CHATTER_OTHERS)} where flown',
           tuple(PairedTest(5, 'torque_tv', other) for other in CHATTER_OTHERS)),
 )
@@ -558,6 +561,21 @@ def variant_rows(campaign):
     return lines
 
 
+def failure_rows(campaign):
+    """Per sweep bin and scheme: flights not ``ok`` (diverged + failed) / flights."""
+    bins = sweep_bins(campaign)
+    key = _short_key(campaign.sweep['key'])
+    lines = [f"| {key} bin | {' | '.join(campaign.schemes)} |",
+             '|---|' + '---|' * len(campaign.schemes)]
+    for low, high, keep in bins:
+        cells = []
+        for scheme in campaign.schemes:
+            mine = [r for r in campaign.rows if r['scenario'] == scheme and keep(r)]
+            cells.append(f"{sum(r['status'] != 'ok' for r in mine)} / {len(mine)}")
+        lines.append(f"| [{_fmt(low)}, {_fmt(high)}] | {' | '.join(cells)} |")
+    return lines
+
+
 def plot_sweep(campaign, path):
     """Per claim metric: the mean per scheme in each bin of the swept value, with its
     bootstrap 95 % interval (the metric against the swept value)."""
@@ -690,6 +708,11 @@ def render(campaigns, figures_dir=None, figure_prefix='figures/robustness/', com
                                             for s in campaign.schemes):
             lines += [f'{_where(campaign)}:', '', *variant_rows(campaign), '']
     sweeps = [c for c in campaigns if c.sweep]
+    if sweeps:
+        lines += ['## Where flights fail along the sweeps', '']
+    for campaign in sweeps:
+        lines += [f'Flights not `ok` (diverged or failed) per bin of {_where(campaign)}:', '',
+                  *failure_rows(campaign), '']
     if sweeps:
         lines += ['## Figures: metrics against the swept value', '']
     for campaign in sweeps:

@@ -59,6 +59,11 @@ ORIGIN_NOT_CONVERGED = 'not_converged'
 SMOOTHNESS_CUTOFF_HZ = 10.0
 # Relative rms below which a detrended signal counts as without variation (rounding level).
 VARIATION_RTOL = 1e-9
+# Start of the fixed `steady` window of the chattering and smoothness figures [s]: after the
+# initial transient of every nominal flight (outer convergence within 14.4 s in 99 % of the
+# 1000 runs of campaigns/paper_dispersions.yaml); the same window for every scheme, also for
+# one that never converges.
+STEADY_FROM_S = 15.0
 AXES_ATTITUDE = ('alpha', 'beta', 'gamma')
 AXES_RATE = ('wx', 'wy', 'wz')
 AXES_XYZ = ('x', 'y', 'z')
@@ -623,22 +628,29 @@ def _smoothness(values, dt, tv_key, power_key):
 
 
 def _smoothness_windows(t, values, dt, start_s, tv_key, power_key):
-    """`_smoothness` over ``t >= start_s`` (all None without a start) and over the whole run
-    (under ``whole_run``)."""
+    """`_smoothness` over ``t >= start_s`` (all None without a start), over the fixed window
+    ``t >= STEADY_FROM_S`` (under ``steady``; None when the run is shorter) and over the whole
+    run (under ``whole_run``)."""
     if start_s is None:
         block = {tv_key: _per_axis([math.nan] * 3, AXES_XYZ),
                  power_key: _per_axis([math.nan] * 3, AXES_XYZ)}
     else:
         block = _smoothness(values[t >= start_s], dt, tv_key, power_key)
+    steady = t >= STEADY_FROM_S
+    steady_block = (_smoothness(values[steady], dt, tv_key, power_key)
+                    if np.count_nonzero(steady) >= 4 else
+                    {tv_key: _per_axis([math.nan] * 3, AXES_XYZ),
+                     power_key: _per_axis([math.nan] * 3, AXES_XYZ)})
     return {'from_s': start_s, 'cutoff_hz': SMOOTHNESS_CUTOFF_HZ, **block,
+            'steady': {'from_s': STEADY_FROM_S, **steady_block},
             'whole_run': _smoothness(values, dt, tv_key, power_key)}
 
 
 def chattering_block(series, t, dt, start_s):
     """Chattering of the commanded torque ``M`` (docs/summary-schema.md, "Chattering"):
     per axis its total variation per second [N m/s] and the fraction of its power above
-    `SMOOTHNESS_CUTOFF_HZ`, over ``t >= start_s`` (the end of the initial transient) and
-    over the whole run."""
+    `SMOOTHNESS_CUTOFF_HZ`, over ``t >= start_s`` (the end of the initial transient), over
+    ``t >= STEADY_FROM_S`` and over the whole run."""
     return _smoothness_windows(t, series.columns_array(tsc.TORQUE_COLUMNS), dt, start_s,
                                'torque_total_variation_per_s',
                                'torque_power_above_10hz_fraction')
