@@ -223,6 +223,24 @@ def _sensors_on(directory, info):
     return bool(sensors.get('enabled', plant.get('sensors.enabled', False)))
 
 
+# The columns of results.parquet the metrics read (prefixes): only these are loaded, a
+# campaign of 8000 flights has about 400 columns.
+COLUMN_PREFIXES = ('run', 'scenario', 'status', 'dispersion.', 'observer_estimation_error.',
+                   'estimate_smoothness.', 'max_abs_attitude_error', 'chattering.',
+                   'convergence_time_s.', 'convergence.inner.below_fraction_of_peak_s',
+                   'torque.saturated_time_s', 'deadbeat_fraction.')
+
+
+def read_rows(directory):
+    """The rows of a campaign's results.parquet, restricted to `COLUMN_PREFIXES`."""
+    import pyarrow.parquet as pq  # noqa: PLC0415 - with the table only
+    path = os.path.join(directory, results.RESULTS_FILE)
+    names = pq.read_schema(path).names
+    wanted = [n for n in names if n in ('run', 'scenario', 'status')
+              or n.startswith(COLUMN_PREFIXES[3:])]
+    return pq.read_table(path, columns=wanted).to_pylist()
+
+
 def load_campaign(directory):
     """A `Campaign` from a directory written by the campaign engine."""
     with open(os.path.join(directory, results.CAMPAIGN_JSON), encoding='utf-8') as stream:
@@ -230,7 +248,7 @@ def load_campaign(directory):
     entries = info['spec']['scenarios']
     schemes = [e if isinstance(e, str) else e['name'] for e in entries]
     name = os.path.splitext(os.path.basename(info['spec']['path']))[0]
-    rows = results.read_table(directory).to_pylist()
+    rows = read_rows(directory)
     return Campaign(directory, name, info, rows, schemes, _sensors_on(directory, info))
 
 
