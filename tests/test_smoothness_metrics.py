@@ -54,7 +54,8 @@ def test_step_chatter_varies_at_two_m_over_dt():
     x = m * (-1.0) ** np.arange(1000)
     tv = summary_mod.total_variation_per_s(x[:, None], DT)[0]
     assert tv == pytest.approx(2 * m / DT)
-    assert summary_mod.power_fraction_above(x[:, None], DT, 10.0)[0] == pytest.approx(1.0, abs=1e-4)
+    fraction = summary_mod.power_fraction_above(x[:, None], DT, 10.0)[0]
+    assert fraction == pytest.approx(1.0, abs=1e-4)
 
 
 def _series(t, torque, df_hat):

@@ -11,7 +11,7 @@ import os
 import subprocess
 import sys
 
-from campaign_helpers import TIMEOUT_S, read_rows, run_cli, write_campaign
+from campaign_helpers import read_rows, run_cli, TIMEOUT_S, write_campaign
 import numpy as np
 import pytest
 from rlv_campaign import cases, dispersions, robustness, spec

@@ -9,8 +9,8 @@ replaced. A campaign names a profile with its top-level ``profile:`` field, eith
 name (a file ``<name>.yaml`` under ``share/rlv_bringup/config/profiles``, e.g. ``realistic``;
 ``paper`` is the base file itself) or the path of an overlay file. The overlay files are the
 ones ``scripts/run_sim.sh --profile`` reads; this module merges them into the nested YAML
-document a campaign's case files are written from. The merged document is what every case file holds, so a
-case re-flies without the profile.
+document a campaign's case files are written from. The merged document is what every case
+file holds, so a case re-flies without the profile.
 
 `overlay_for` is the one place that turns a profile name into its overlay, so that the
 campaign and the simulators read the same file.
