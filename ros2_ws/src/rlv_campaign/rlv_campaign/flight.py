@@ -95,7 +95,8 @@ def fly(params_document, scenario, duration, keep_series=False, label=None, cont
     """
     spec = resolve_document(params_document, scenario, duration, controller)
     start = time.perf_counter()
-    result = closed_loop.ClosedLoop(spec).run()
+    loop = closed_loop.ClosedLoop(spec)
+    result = loop.run()
     wall = time.perf_counter() - start
     scenario_dict = spec.as_dict()
     if label is not None:
@@ -104,6 +105,7 @@ def fly(params_document, scenario, duration, keep_series=False, label=None, cont
         scenario_dict['variant'] = variant
     summary = summary_mod.summarize(result.timeseries, scenario_dict, wall,
                                     status=result.status, message=result.message or None)
+    summary['deadbeat_fraction'] = summary_mod.json_safe(loop.deadbeat_fraction)
     return Flight(_status(result.status), result.message, summary,
                   result.timeseries if keep_series else None)
 
