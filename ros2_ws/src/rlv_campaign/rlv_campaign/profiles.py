@@ -1,49 +1,41 @@
-"""Parameter profiles of the plant: an overlay document applied on top of the base file.
+"""Realism profiles in campaign files: the plant's overlay merged into a nested document.
 
 Executive summary
 -----------------
-A profile is a ROS 2 parameter file (node blocks with ``ros__parameters``) holding only the
-keys it changes; `apply_profile(document, profile)` returns the base document with the
-overlay merged in: mappings merged key by key, every other value (numbers, strings, lists)
-replaced. A campaign names a profile with its top-level ``profile:`` field, either a shipped
-name (a file ``<name>.yaml`` under ``share/rlv_bringup/config/profiles``, e.g. ``realistic``;
-``paper`` is the base file itself) or the path of an overlay file. The overlay files are the
-ones ``scripts/run_sim.sh --profile`` reads; this module merges them into the nested YAML
-document a campaign's case files are written from. The merged document is what every case
-file holds, so a case re-flies without the profile.
-
-`overlay_for` is the one place that turns a profile name into its overlay, so that the
-campaign and the simulators read the same file.
+A campaign names a profile with its top-level ``profile:`` field: a profile of
+`rlv_bringup.core.profiles.PROFILES` (``paper``, the base file itself, or ``realistic``) or
+the path of an overlay file of its own. Names and files come from `rlv_bringup.core.profiles`
+(the module ``scripts/run_sim.sh --profile`` and ``scripts/run_reference.sh --profile`` use),
+so a campaign and a single flight read the same overlay. What this module adds is the merge
+into the *nested* YAML document (node blocks with ``ros__parameters``) that a campaign's case
+files are written from: mappings merged key by key, every other value (numbers, strings,
+lists) replaced. The merged document is what every case file holds, so a case re-flies
+without the profile.
 """
 import copy
 import os
 
-from rlv_bringup.core import scenarios
+from rlv_bringup.core import profiles as plant_profiles
 from rlv_common.core import params as params_mod
 import yaml
 
-PROFILES_DIR = 'profiles'
-# The paper's profile is the base file itself: no overlay.
-PAPER = 'paper'
-
-
-def profiles_dir():
-    """Directory of the shipped profiles (``share/rlv_bringup/config/profiles``)."""
-    return os.path.join(scenarios.config_dir(), PROFILES_DIR)
+PAPER = plant_profiles.PAPER
 
 
 def available_profiles():
-    """Names of the shipped profiles (sorted; empty when none is installed)."""
-    directory = profiles_dir()
-    shipped = (sorted(name[:-5] for name in os.listdir(directory) if name.endswith('.yaml'))
-               if os.path.isdir(directory) else [])
-    return [PAPER] + [name for name in shipped if name != PAPER]
+    """Names of the shipped profiles (`rlv_bringup.core.profiles.PROFILES`)."""
+    return list(plant_profiles.PROFILES)
 
 
 def overlay_for(profile):
     """The overlay document of a profile name or an overlay file path."""
-    path = profile if os.path.isfile(profile) else os.path.join(profiles_dir(),
-                                                                f'{profile}.yaml')
+    if os.path.isfile(profile):
+        path = profile
+    else:
+        try:
+            path = plant_profiles.profile_file(profile, plant_profiles.config_dir())
+        except plant_profiles.ProfileError as err:
+            raise ValueError(str(err)) from None
     if not os.path.isfile(path):
         raise ValueError(f'no profile file {path}')
     params_mod.read_param_blocks(path)          # validates the structure, names the cause

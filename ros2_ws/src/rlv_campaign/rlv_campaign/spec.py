@@ -452,7 +452,7 @@ def parse(document, path='<campaign>', campaign_dir='.'):
 
 
 def _resolve_profile(profile, campaign_dir):
-    """A profile name (`rlv_campaign.profiles.PROFILES`) or the absolute path of an
+    """A profile name (`rlv_bringup.core.profiles.PROFILES`) or the absolute path of an
     overlay file (a path is relative to the campaign file); None for no profile."""
     if profile is None:
         return None
