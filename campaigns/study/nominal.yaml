@@ -1,6 +1,6 @@
 # Study campaign: the paper's three schemes on the nominal dispersions of
-# campaigns/paper_dispersions.yaml, long enough for the 77-150 s manoeuvre (claims 1, 3, 4, 5).
-# 1000 runs x 3 schemes x 160 s. Run with the others: scripts/run_study.sh (docs/robustness.md).
+# campaigns/paper_dispersions.yaml over the paper's whole 500 s re-entry (claims 1, 3, 4, 5).
+# 1000 runs x 3 schemes x 500 s. Run with the others: scripts/run_study.sh (docs/robustness.md).
 base: paper                        # ros2_ws/src/rlv_bringup/config/paper.yaml
 seed: 2019
 retain_worst: 2                    # full time series of the 2 worst runs per scheme
@@ -8,7 +8,7 @@ worst_metric: max_abs_attitude_error_after_convergence_deg.gamma
 envelope_step: 1.0                 # s
 scenarios: [proposed, steso, compared]
 runs: 1000                         # per scheme
-duration: 160.0                    # s: initial transient and the 77-150 s manoeuvre
+duration: 500.0                    # s: the paper's re-entry (Table 4 is over the whole flight)
 dispersions:
   # Plant inertia per axis (J = J0 * scale; the controllers and observers keep J0). The
   # uncertainty and density draws scale the base value (1 in paper.yaml, a profile's value).
