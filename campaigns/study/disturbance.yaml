@@ -1,12 +1,19 @@
 # Study sweep: disturbance torque amplitude 1e4 .. 4e5 N m (every axis the same amplitude,
 # uniform in log), on top of the nominal dispersions; the report bins it (claims 1, 3, 4, 5).
-# 1000 runs x 3 schemes x 30 s.
+# 1000 runs x 5 schemes x 30 s.
 base: paper                        # ros2_ws/src/rlv_bringup/config/paper.yaml
 seed: 2019
 retain_worst: 2                    # full time series of the 2 worst runs per scheme
 worst_metric: max_abs_attitude_error_after_convergence_deg.gamma
 envelope_step: 1.0                 # s
-scenarios: [proposed, steso, compared]
+scenarios:
+  - proposed
+  - steso
+  - compared
+  # The classical baseline and the shaping candidate for the shipped default
+  # (docs/controllers.md).
+  - linear
+  - {name: shaped_reference, from: proposed, set: {outer_controller.shaping: shaped_reference}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
 sweep: {key: rlv_plant.disturbance.amplitude, bins: 8, scale: log}

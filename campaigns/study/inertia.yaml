@@ -1,6 +1,6 @@
 # Study sweep: plant inertia mismatch J/J0 0.5 .. 2 on all three axes together (uniform in
 # log; the controllers and observers keep J0), on top of the other nominal dispersions; with
-# the law variants most exposed to it. 1000 runs x 6 schemes x 30 s.
+# the law variants most exposed to it. 1000 runs x 8 schemes x 30 s.
 base: paper                        # ros2_ws/src/rlv_bringup/config/paper.yaml
 seed: 2019
 retain_worst: 2                    # full time series of the 2 worst runs per scheme
@@ -14,6 +14,9 @@ scenarios:
   - linear                         # SESO + the classical baseline law (docs/controllers.md)
   - {name: explicit, from: proposed, set: {outer_controller.discretization: explicit, inner_controller.discretization: explicit}}
   - {name: implicit_h1, from: proposed, set: {outer_controller.implicit_horizon: 1.0}}
+  # The outer shaping candidates for the shipped default (docs/controllers.md).
+  - {name: no_acceleration_limit, from: proposed, set: {outer_controller.shaping: none}}
+  - {name: shaped_reference, from: proposed, set: {outer_controller.shaping: shaped_reference}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
 sweep: {key: rlv_plant.uncertainty.inertia_scale, bins: 8, scale: log}

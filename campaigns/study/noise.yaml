@@ -1,14 +1,21 @@
 # Study sweep: sensor noise, every noise and bias sigma of the realistic profile times
 # noise_scale 0 .. 4 (0 = perfect sensors), on top of the nominal dispersions; each run its own
 # noise realisation (rlv_plant.sensors.seed from the run, the same for every scheme) (claim 2).
-# 1000 runs x 3 schemes x 30 s.
+# 1000 runs x 5 schemes x 30 s.
 base: paper                        # ros2_ws/src/rlv_bringup/config/paper.yaml
 seed: 2019
 retain_worst: 2                    # full time series of the 2 worst runs per scheme
 worst_metric: max_abs_attitude_error_after_convergence_deg.gamma
 envelope_step: 1.0                 # s
 profile: realistic                 # ros2_ws/src/rlv_bringup/config/profiles/realistic.yaml
-scenarios: [proposed, steso, compared]
+scenarios:
+  - proposed
+  - steso
+  - compared
+  # The classical baseline and the shaping candidate for the shipped default
+  # (docs/controllers.md).
+  - linear
+  - {name: shaped_reference, from: proposed, set: {outer_controller.shaping: shaped_reference}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
 sweep: {key: rlv_plant.sensors.noise_scale, bins: 8, scale: linear}
