@@ -65,7 +65,8 @@ rlv_activate() {
   export AMENT_PREFIX_PATH="$RLV_VENV"
 }
 rlv_ensure_setup() {
-  # Runs scripts/setup.sh when the venv is missing or stale (it is a no-op when fresh).
-  bash "$RLV_ROOT/scripts/setup.sh" --quiet-if-fresh || exit $?
+  # Runs scripts/setup.sh when the venv is missing or stale (it is a no-op when fresh). Its
+  # messages go to stderr: a script's stdout may be a document (make_robustness.sh > F).
+  bash "$RLV_ROOT/scripts/setup.sh" --quiet-if-fresh >&2 || exit $?
   rlv_activate
 }
