@@ -133,7 +133,8 @@ def linear_cascade_matrix(outer_gain, inner_gain):
     """One-step map of the linear laws on the linear model Omega' = omega, omega' = M/J0
     (R = I, no gyroscopic term, no disturbance), state (Omega, omega, omega_c of k-1):
     built column by column from the real controllers (the laws are linear without limits)."""
-    outer_block = dict(OUTER_CONTROLLER_DEFAULTS, law='linear', k=outer_gain,
+    # shaping none: the feedback law itself (a shaped reference would start at the error).
+    outer_block = dict(OUTER_CONTROLLER_DEFAULTS, law='linear', k=outer_gain, shaping='none',
                        rate_limit=[math.inf] * 3, acceleration_limit=[math.inf] * 3)
     inner_block = dict(INNER_CONTROLLER_DEFAULTS, law='linear', k=inner_gain,
                        torque_limit=[math.inf] * 3)
@@ -235,7 +236,7 @@ def test_bad_outer_variant_value_names_the_key(key, value):
 def test_bad_variant_in_a_parameter_file_exits_2(tmp_path, capsys):
     path = tmp_path / 'bad.yaml'
     text = (scenarios.gain_file('paper') and open(scenarios.gain_file('paper')).read())
-    assert text.count('shaping: acceleration_limit') == 1
-    path.write_text(text.replace('shaping: acceleration_limit', 'shaping: smooth'))
+    assert text.count('shaping: shaped_reference') == 1
+    path.write_text(text.replace('shaping: shaped_reference', 'shaping: smooth'))
     assert reference.main(['--params', str(path), '--duration', '1', '--quiet']) == 2
     assert 'outer_controller.shaping' in capsys.readouterr().err

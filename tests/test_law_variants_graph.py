@@ -1,9 +1,10 @@
 """A non-default law variant on the node graph equals the reference loop at every step.
 
 The outer controller with the command filter (``rate_command_derivative: command_filter``)
-and the shaped reference (``shaping: shaped_reference``) keeps the variants' state in its
-law state vector; the graph (``python -m rlv_bringup.launcher`` over DDS on loopback) must
-give the reference rows bit for bit, and the controller nodes log their deadbeat-branch
+and the acceleration limit (``shaping: acceleration_limit``; the shipped shaped reference is
+flown by every default graph test) keeps the variants' state in its law state vector; the
+graph (``python -m rlv_bringup.launcher`` over DDS on loopback) must give the reference rows
+bit for bit, and the controller nodes log their deadbeat-branch
 fractions at exit.
 """
 import glob
@@ -22,7 +23,7 @@ def variant_file(tmp_path):
     text = open(scenarios.gain_file('paper'), encoding='utf-8').read()
     for old, new in (('rate_command_derivative: backward_difference',
                       'rate_command_derivative: command_filter'),
-                     ('shaping: acceleration_limit', 'shaping: shaped_reference')):
+                     ('shaping: shaped_reference', 'shaping: acceleration_limit')):
         assert text.count(old) == 1
         text = text.replace(old, new)
     path = tmp_path / 'variant.yaml'
@@ -37,7 +38,7 @@ def run_logs(run_dir):
                    if os.path.isfile(path))
 
 
-def test_command_filter_and_shaped_reference_graph_equals_reference(tmp_path, ros_domain_id):
+def test_command_filter_and_acceleration_limit_graph_equals_reference(tmp_path, ros_domain_id):
     params = variant_file(tmp_path)
     code, stderr, series, summary, run_dir = run_graph(
         tmp_path, '--params', params, '--no-record', duration=DURATION_S)

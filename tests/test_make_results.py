@@ -206,10 +206,21 @@ def test_on_a_short_flight_the_printed_origins_are_the_summarys(short_flight):
                if SCHEMES[k] != ('compared', 'paper'))
 
 
-def test_on_a_short_flight_the_discussion_states_the_beta_overshoot(short_flight):
+@pytest.fixture(scope='module')
+def overshooting_flight():
+    """A short flight with the acceleration limit (the shipped shaped reference has no beta
+    overshoot to state)."""
+    spec = scenarios.resolve('proposed', 'paper', duration_s=20.0)
+    spec.params['outer_controller']['shaping'] = 'acceleration_limit'
+    result = closed_loop.ClosedLoop(spec).run()
+    return summary_mod.summarize(result.timeseries, spec.as_dict(), result.wall_time_s,
+                                 result.status, result.message)
+
+
+def test_on_a_short_flight_the_discussion_states_the_beta_overshoot(overshooting_flight):
     template = results_report.load_template()
-    text = ' '.join(results_report._p_transients(template, short_flight).split())
-    beta = short_flight['attitude_overshoot']['beta']
+    text = ' '.join(results_report._p_transients(template, overshooting_flight).split())
+    beta = overshooting_flight['attitude_overshoot']['beta']
     fmt = results_tables.fmt
     assert beta['overshoot_deg'] > 0.0
     assert (f"beta starts at {fmt(beta['first_peak_deg'])} deg, crosses zero at "

@@ -10,10 +10,10 @@ scenarios:
   - proposed
   - steso
   - compared
-  # The classical baseline and the shaping candidate for the shipped default
+  # The classical baseline and the outer shaping the shipped default replaced
   # (docs/controllers.md).
   - linear
-  - {name: shaped_reference, from: proposed, set: {outer_controller.shaping: shaped_reference}}
+  - {name: acceleration_limit, from: proposed, set: {outer_controller.shaping: acceleration_limit}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
 sweep: {key: rlv_plant.disturbance.amplitude, bins: 8, scale: log}

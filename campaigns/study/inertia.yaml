@@ -15,8 +15,8 @@ scenarios:
   - {name: explicit, from: proposed, set: {outer_controller.discretization: explicit, inner_controller.discretization: explicit}}
   - {name: implicit_h1, from: proposed, set: {outer_controller.implicit_horizon: 1.0}}
   # The outer shaping candidates for the shipped default (docs/controllers.md).
+  - {name: acceleration_limit, from: proposed, set: {outer_controller.shaping: acceleration_limit}}
   - {name: no_acceleration_limit, from: proposed, set: {outer_controller.shaping: none}}
-  - {name: shaped_reference, from: proposed, set: {outer_controller.shaping: shaped_reference}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
 sweep: {key: rlv_plant.uncertainty.inertia_scale, bins: 8, scale: log}

@@ -21,8 +21,8 @@ scenarios:
   - name: explicit_command_filter
     from: proposed
     set: {outer_controller.discretization: explicit, inner_controller.discretization: explicit, outer_controller.rate_command_derivative: command_filter}
+  - {name: acceleration_limit, from: proposed, set: {outer_controller.shaping: acceleration_limit}}
   - {name: no_acceleration_limit, from: proposed, set: {outer_controller.shaping: none}}
-  - {name: shaped_reference, from: proposed, set: {outer_controller.shaping: shaped_reference}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
 dispersions:

@@ -97,7 +97,7 @@ outer_controller:
     command_filter_frequency: 40.0  # rad/s (command_filter)
     command_filter_damping: 0.7
     levant_lipschitz: 20.0        # rad/s^3, bound of |d^2 omega_c/dt^2| (levant)
-    shaping: acceleration_limit   # | none | shaped_reference (no acceleration limit)
+    shaping: shaped_reference     # | acceleration_limit | none (docs/controllers.md)
     reference_frequency: 2.0      # rad/s (shaped_reference)
     reference_damping: 1.0
 

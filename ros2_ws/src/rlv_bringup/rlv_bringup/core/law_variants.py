@@ -24,8 +24,8 @@ VARIANTS = {
     'command_filter': ('proposed', {
         'outer_controller': {'rate_command_derivative': 'command_filter'}}),
     'levant': ('proposed', {'outer_controller': {'rate_command_derivative': 'levant'}}),
+    'acceleration_limit': ('proposed', {'outer_controller': {'shaping': 'acceleration_limit'}}),
     'no_acceleration_limit': ('proposed', {'outer_controller': {'shaping': 'none'}}),
-    'shaped_reference': ('proposed', {'outer_controller': {'shaping': 'shaped_reference'}}),
     'linear': ('linear', {}),
     'linear_deadbeat_gains': ('linear', {'outer_controller': {'k': 25.0},
                                          'inner_controller': {'k': 100.0}}),
