@@ -98,14 +98,16 @@ outer_controller:
                                   # (forward Euler, the paper-literal reading: chatters)
     implicit_horizon: 4.0         # steps; h = 4 dt: critically damped vs the inner-loop delay
     rate_limit: [0.35, 0.35, 0.35]               # rad/s per body axis (20 deg/s)
-    acceleration_limit: [3.55612, 0.2, 0.202965]   # rad/s^2 = 0.5 torque_limit / J0
+    acceleration_limit: [3.55612, 0.2, 0.202965]   # rad/s^2 = 0.5 torque_limit / J0 (with
+                                  # shaping: acceleration_limit only)
     anti_windup: true             # hold chi and the surface integral while omega_c is limited
-    # Variants (docs/controllers.md, "Law variants"); these values are the defaults.
+    # Variants (docs/controllers.md, "Law variants"): the code defaults but for shaping.
     rate_command_derivative: backward_difference   # | command_filter | levant (eq. 41 feed-forward)
     command_filter_frequency: 40.0  # rad/s (command_filter)
     command_filter_damping: 0.7
     levant_lipschitz: 20.0        # rad/s^3, bound of |d^2 omega_c/dt^2| (levant)
-    shaping: shaped_reference     # | acceleration_limit | none (docs/controllers.md)
+    shaping: shaped_reference     # | acceleration_limit | none; the shipped choice:
+                                  # docs/controllers.md "Shipped default"
     reference_frequency: 2.0      # rad/s (shaped_reference)
     reference_damping: 1.0
 
