@@ -1,7 +1,7 @@
 # Study sweep: sensor noise, every noise and bias sigma of the realistic profile times
 # noise_scale 0 .. 4 (0 = perfect sensors), on top of the nominal dispersions; each run its own
 # noise realisation (rlv_plant.sensors.seed from the run, the same for every scheme) (claim 2).
-# 1000 runs x 5 schemes x 30 s.
+# 1000 runs x 7 schemes x 30 s.
 base: paper                        # ros2_ws/src/rlv_bringup/config/paper.yaml
 seed: 2019
 retain_worst: 2                    # full time series of the 2 worst runs per scheme
@@ -16,6 +16,10 @@ scenarios:
   # (docs/controllers.md).
   - linear
   - {name: acceleration_limit, from: proposed, set: {outer_controller.shaping: acceleration_limit}}
+  # A longer outer implicit horizon: a lower deadbeat gain 1/h on the measured attitude
+  # (h = 25 dt: 4 /s; h = 50 dt: 2 /s, Table 3's k_Omega).
+  - {name: outer_h25, from: proposed, set: {outer_controller.implicit_horizon: 25.0}}
+  - {name: outer_h50, from: proposed, set: {outer_controller.implicit_horizon: 50.0}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
 sweep: {key: rlv_plant.sensors.noise_scale, bins: 8, scale: linear}

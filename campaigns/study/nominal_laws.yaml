@@ -1,6 +1,6 @@
 # Study campaign: the law variants beside the proposed scheme on the nominal dispersions
 # (deadbeat-branch fraction, tracking, torque; claim 5 against the explicit and linear laws).
-# 1000 runs x 8 schemes x 30 s: the variants differ in the initial transient (P99 of the
+# 1000 runs x 10 schemes x 30 s: the variants differ in the initial transient (P99 of the
 # outer convergence on the nominal campaign: 14.4 s, plus the 5 s hold).
 base: paper                        # ros2_ws/src/rlv_bringup/config/paper.yaml
 seed: 2019
@@ -22,6 +22,10 @@ scenarios:
     from: proposed
     set: {outer_controller.discretization: explicit, inner_controller.discretization: explicit, outer_controller.rate_command_derivative: command_filter}
   - {name: acceleration_limit, from: proposed, set: {outer_controller.shaping: acceleration_limit}}
+  # A longer outer implicit horizon: a lower deadbeat gain 1/h on the measured attitude
+  # (h = 25 dt: 4 /s; h = 50 dt: 2 /s, Table 3's k_Omega).
+  - {name: outer_h25, from: proposed, set: {outer_controller.implicit_horizon: 25.0}}
+  - {name: outer_h50, from: proposed, set: {outer_controller.implicit_horizon: 50.0}}
   - {name: no_acceleration_limit, from: proposed, set: {outer_controller.shaping: none}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
