@@ -150,7 +150,8 @@ def test_outer_fast_path_equals_numpy_rederivation(law, discretization, gamma):
     """Random errors, R, estimates; rate and acceleration limits active on some steps."""
     rng = np.random.default_rng(7)
     gains = OuterControllerGains(2.0, 2.0, 4.0, 1.0, 0.5, gamma, 1e-3, law, discretization,
-                                 rate_limit=(0.3, 0.4, 0.5), acceleration_limit=(30., 20., 25.))
+                                 rate_limit=(0.3, 0.4, 0.5), acceleration_limit=(30., 20., 25.),
+                                 shaping='acceleration_limit')
     ctrl, ref = OuterLoopController(gains), _Reference(gains, law, discretization == 'implicit')
     limited = 0
     for _ in range(60):

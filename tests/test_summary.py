@@ -548,6 +548,9 @@ def test_schema_version_matches_the_documented_one(repo_root):
 @pytest.fixture(scope='module')
 def short_reference_flight():
     spec = scenarios.resolve(duration_s=20.0)
+    # The acceleration limit: the shaping with a beta swing to analyse (the shipped shaped
+    # reference has none).
+    spec.params['outer_controller']['shaping'] = 'acceleration_limit'
     result = closed_loop.ClosedLoop(spec).run()
     summary = summary_mod.summarize(result.timeseries, spec.as_dict(), result.wall_time_s,
                                     result.status, result.message)

@@ -23,8 +23,10 @@ LAWS = ['proposed', 'compared']
 
 
 def outer_gains(law='proposed', gamma=0.5, discretization='implicit', **limits):
+    # The law of (24) on the raw error (no reference model): what these tests derive.
     return OuterControllerGains(k=2.0, k1=2.0, k2=4.0, k3=1.0, k4=0.5, gamma=gamma,
-                                epsilon=0.01, law=law, discretization=discretization, **limits)
+                                epsilon=0.01, law=law, discretization=discretization,
+                                shaping='acceleration_limit', **limits)
 
 
 def inner_gains(law='proposed', limit=np.inf, anti_windup=True, feed_forward=True,
@@ -417,7 +419,7 @@ def test_rate_and_acceleration_limits_bound_the_command_and_hold_integrators():
 
 def test_limits_and_discretization_from_params():
     block = {'law': 'proposed', 'k': 2, 'k1': 2.0, 'k2': 4.0, 'k3': 1.0, 'k4': 0.5,
-             'gamma': 1.5, 'epsilon': 0.01}
+             'gamma': 1.5, 'epsilon': 0.01, 'shaping': 'acceleration_limit'}
     gains = OuterControllerGains.from_params(block)
     assert gains.discretization == 'implicit' and gains.anti_windup
     assert gains.rate_limit == gains.acceleration_limit == (float('inf'),) * 3

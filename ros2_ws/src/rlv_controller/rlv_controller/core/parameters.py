@@ -31,7 +31,7 @@ OUTER_CONTROLLER_DEFAULTS = {
     'command_filter_damping': 0.7,
     'levant_lipschitz': 20.0,           # rad/s^3, bound of |d^2 omega_c/dt^2| assumed
     # acceleration_limit | none (rate limit only) | shaped_reference (no acceleration limit)
-    'shaping': 'acceleration_limit',
+    'shaping': 'shaped_reference',      # the shipped choice (docs/controllers.md)
     'reference_frequency': 2.0,         # rad/s: wn^2 x 2 deg = 0.14 rad/s^2 < yaw authority
     'reference_damping': 1.0,           # critically damped: no overshoot of the reference
 }
