@@ -35,7 +35,8 @@ def _cascade(discretization, duration=15.0, limit=math.inf, outer_limits=None,
     """Fly the COM cascade; returns (time, rate command, torque, attitude error) arrays."""
     outer = OuterLoopController(OuterControllerGains(
         2.0, K1, K2, 1.0, 0.5, 1.5, 1e-3, 'proposed', discretization,
-        anti_windup=anti_windup, shaping='acceleration_limit', **(outer_limits or {})))
+        anti_windup=anti_windup, shaping='acceleration_limit', implicit_horizon=4.0,
+        **(outer_limits or {})))
     inner = InnerLoopController(InnerControllerGains(
         15.0, 5.0, 4.5, 0.2, 0.2, 1.5, 1e-3, tuple(J0), (limit,) * 3, 'proposed',
         discretization=discretization))

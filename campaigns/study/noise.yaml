@@ -16,10 +16,10 @@ scenarios:
   # (docs/controllers.md).
   - linear
   - {name: acceleration_limit, from: proposed, set: {outer_controller.shaping: acceleration_limit}}
-  # A longer outer implicit horizon: a lower deadbeat gain 1/h on the measured attitude
-  # (h = 25 dt: 4 /s; h = 50 dt: 2 /s, Table 3's k_Omega).
+  # Shorter outer implicit horizons than the shipped 50 dt: a higher deadbeat gain 1/h on the
+  # measured attitude (h = 4 dt: 25 /s, the shortest stable one; h = 25 dt: 4 /s).
+  - {name: outer_h4, from: proposed, set: {outer_controller.implicit_horizon: 4.0}}
   - {name: outer_h25, from: proposed, set: {outer_controller.implicit_horizon: 25.0}}
-  - {name: outer_h50, from: proposed, set: {outer_controller.implicit_horizon: 50.0}}
 runs: 1000                         # per scheme
 duration: 30.0                     # s
 sweep: {key: rlv_plant.sensors.noise_scale, bins: 8, scale: linear}

@@ -90,7 +90,8 @@ outer_controller:
     epsilon: 1.0e-3               # rad, boundary layer of sat (not given by the paper)
     discretization: implicit      # implicit (backward Euler, docs/controllers.md) | explicit
                                   # (forward Euler, the paper-literal reading: chatters)
-    implicit_horizon: 4.0         # steps; h = 4 dt: critically damped vs the inner-loop delay
+    implicit_horizon: 50.0        # steps; h = 0.5 s (1/h = k_Omega): keeps attitude noise off
+                                  # the actuator; 4 = the shortest stable h (docs/controllers.md)
     rate_limit: [0.35, 0.35, 0.35]               # rad/s per body axis (20 deg/s)
     acceleration_limit: [3.55612, 0.2, 0.202965]   # rad/s^2 = 0.5 torque_limit / J0 (with
                                   # shaping: acceleration_limit only)

@@ -12,6 +12,7 @@ from rlv_bringup.core import scenarios
 VARIANTS = {
     'proposed': ('proposed', {}),
     'implicit_h1': ('proposed', {'outer_controller': {'implicit_horizon': 1.0}}),
+    'outer_h4': ('proposed', {'outer_controller': {'implicit_horizon': 4.0}}),
     'explicit': ('proposed', {'outer_controller': {'discretization': 'explicit'},
                               'inner_controller': {'discretization': 'explicit'}}),
     'explicit_command_filter': ('proposed', {

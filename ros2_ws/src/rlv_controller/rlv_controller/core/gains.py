@@ -15,17 +15,19 @@ from .inputs import (
     SHAPINGS,
 )
 from .levant import levant_gains
-from .parameters import OUTER_CONTROLLER_DEFAULTS
+from .parameters import INNER_CONTROLLER_DEFAULTS, OUTER_CONTROLLER_DEFAULTS
 from .second_order_filter import check_filter
 
 GAIN_KEYS = ('k', 'k1', 'k2', 'k3', 'k4', 'gamma', 'epsilon')
 NO_LIMIT = (math.inf, math.inf, math.inf)
-# Implicit horizon h = n dt of the reaching-law step (docs/controllers.md): the outer loop
-# sees the inner loop as a one-step delay, and its implicit law behaves near s = 0 like the
-# deadbeat gain 1/h; z^2 - z + dt/h = 0 is critically damped for h = 4 dt (h = dt: period-6
-# oscillation on |z| = 1). The inner loop acts on the plant without delay: h = dt.
-OUTER_IMPLICIT_HORIZON = 4.0
-INNER_IMPLICIT_HORIZON = 1.0
+# Implicit horizon h = n dt of the reaching-law step (docs/controllers.md): near s = 0 the
+# implicit law is the deadbeat gain 1/h. The outer loop sees the inner loop as a one-step
+# delay: z^2 - z + dt/h = 0 is critically damped for h = 4 dt, the shortest stable choice;
+# the shipped h = 50 dt (1/h = 2 /s = Table 3's k_Omega) keeps measured-attitude noise off the
+# actuator (docs/controllers.md, "Shipped default"). The inner loop acts on the plant without
+# delay: h = dt.
+OUTER_IMPLICIT_HORIZON = OUTER_CONTROLLER_DEFAULTS['implicit_horizon']
+INNER_IMPLICIT_HORIZON = INNER_CONTROLLER_DEFAULTS['implicit_horizon']
 # Codes of rate_command_derivative in the compiled outer law (outer_law.G_DERIVATIVE).
 DERIVATIVE_CODES = {name: float(code) for code, name in enumerate(RATE_COMMAND_DERIVATIVES)}
 # Outer variant keys: (name, what) of the choices, the positive numbers.

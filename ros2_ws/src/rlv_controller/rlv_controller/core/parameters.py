@@ -20,7 +20,7 @@ OUTER_CONTROLLER_DEFAULTS = {
     'gamma': 1.5,                   # gamma_Omega (Table 3 as printed; theory needs < 1)
     'epsilon': 1.0e-3,              # rad, boundary layer of sat
     'discretization': 'implicit',   # implicit (backward Euler) | explicit (paper-literal)
-    'implicit_horizon': 4.0,        # steps
+    'implicit_horizon': 50.0,       # steps: h = 0.5 s, the shipped choice (docs/controllers.md)
     'rate_limit': [0.35, 0.35, 0.35],  # rad/s per body axis (20 deg/s)
     'acceleration_limit': [ACCELERATION_AUTHORITY_FRACTION * m / j
                            for m, j in zip(TORQUE_LIMIT_NM, INERTIA_J0)],  # rad/s^2
