@@ -121,7 +121,7 @@ def test_sigint_right_after_the_acks_drains_what_the_readers_hold(tmp_path, ros_
 
     The publisher runs as fast as it can with a history deeper than the flight, so DDS can
     repair anything and the only place left to lose messages is the recorder's stop."""
-    steps, take_delay = 1500, 0.005
+    steps, take_delay = 1500, 0.01  # 15 s of executor work: behind any publisher
     bag = tmp_path / 'lagging'
     with ProcessGroup() as group:
         recorder = start_recorder(group, bag,

@@ -56,7 +56,7 @@ import time
 import numpy as np
 from rlv_common import topics
 from rlv_common.core.params import WILDCARD
-from rlv_common.node_main import EXIT_STALLED, PUBLISH_COUNTS_ENV
+from rlv_common.node_main import EXIT_STALLED, PUBLISH_COUNTS_ENV, TEARDOWN_TIMEOUT
 from rlv_common.processes import clean_zombie_shm, ManagedProcess, shm_snapshot, stop_all
 import yaml
 
@@ -73,8 +73,11 @@ PROGRESS_TAG = 'RLV_PROGRESS'
 RECORDER_MODULE = 'rlv_recorder.recorder_node'
 RECORDER_READY_TIMEOUT = 30.0  # s
 # s for every node to exit after the end of the flight: a node waits up to
-# node_main.FLUSH_TIMEOUT (8 s) for its last messages' acknowledgements.
-END_GRACE = {'lockstep': 12.0, 'realtime': 12.0}
+# node_main.FLUSH_TIMEOUT (8 s) for its last messages' acknowledgements, and a node whose DDS
+# teardown blocks exits by itself node_main.TEARDOWN_TIMEOUT after it finished (the exit
+# guard); the margin covers the time a node takes to see the end, so the guard acts first.
+END_GRACE_S = TEARDOWN_TIMEOUT + 5.0
+END_GRACE = {'lockstep': END_GRACE_S, 'realtime': END_GRACE_S}
 # s: real time, the others wait for steps the plant's clock never gave them (missed steps);
 # after this they are stopped with SIGINT, which is normal; needing SIGTERM is a failure.
 REALTIME_LINGER = 1.5
