@@ -115,3 +115,32 @@ def test_band_is_raised_to_the_sensor_floor_and_never_left_says_so():
     ideal = settling.settling_block(t, attitude, rates, 0.0, 0.0)
     assert ideal['outer']['left_band'] is True
     assert ideal['outer']['converged_s'] == pytest.approx(math.log(2.0), abs=0.011)
+
+
+def _box_cox_by_lstsq(times, levels):
+    """The definition of `decay.box_cox_exponent`, one least-squares fit per exponent."""
+    x = np.log(levels / levels[0])
+    design = np.column_stack((times - times[0], np.ones_like(times)))
+    best, best_r2 = 0.0, -math.inf
+    for b in decay.BOX_COX_GRID:
+        y = x if b == 0.0 else np.expm1(b * x) / b
+        coefficients, *_ = np.linalg.lstsq(design, y, rcond=None)
+        spread = np.sum((y - y.mean()) ** 2)
+        if spread > 0.0:
+            r2 = 1.0 - np.sum((y - design @ coefficients) ** 2) / spread
+            if r2 > best_r2:
+                best, best_r2 = float(b), r2
+    return best
+
+
+def test_box_cox_exponent_is_the_best_least_squares_line_over_the_grid():
+    # Quarter-decade record lows (what decay_kind fits) of power-law decays with noise.
+    rng = np.random.default_rng(20261218)
+    for _ in range(300):
+        points = int(rng.integers(decay.MIN_LEVELS + 1, decay.FIT_POINTS + 1))
+        g = rng.uniform(-0.5, 2.5)
+        drops = 10.0 ** (-(1.0 + rng.uniform(0.0, 1.5, points - 1)) / decay.LEVELS_PER_DECADE)
+        levels = rng.uniform(0.1, 10.0) * np.cumprod(np.concatenate(([1.0], drops)))
+        gaps = levels[1:] ** (1.0 - g) * rng.uniform(0.5, 1.5, points - 1)
+        times = np.concatenate(([0.0], np.cumsum(gaps / gaps.max())))
+        assert decay.box_cox_exponent(times, levels) == _box_cox_by_lstsq(times, levels)

@@ -584,3 +584,19 @@ def test_reference_flight_beta_maximum_is_the_initial_transient(short_reference_
     end = summary['convergence']['outer']['converged_s']
     for axis, when in origin['t_s'].items():
         assert (origin['origin'][axis] == 'initial_transient') == (when < end)
+
+
+def test_summary_columns_are_read_once_and_read_only():
+    from rlv_bringup.core.summary.columns import SeriesColumns
+    series = TimeSeries(['t', 'a', 'b'])
+    series.append({'t': 0.0, 'a': 1.0, 'b': float('nan')})
+    series.append({'t': 0.01, 'a': 2.0, 'b': float('nan')})
+    view = SeriesColumns(series)
+    stack = view.columns_array(['a', 't'])
+    assert stack is view.columns_array(('a', 't'))
+    np.testing.assert_array_equal(stack, [[1.0, 0.0], [2.0, 0.01]])
+    assert view.has_data('a') and not view.has_data('b') and not view.has_data('c')
+    assert 'a' in view and 'c' not in view and len(view) == 2
+    with pytest.raises(ValueError):
+        view.column('a')[0] = 5.0                # a block cannot change what others read
+    assert series.column('a')[0] == 1.0

@@ -44,6 +44,7 @@ from rlv_bringup.core.summary.arrays import (
     select,
     signed_peak,
 )
+from rlv_bringup.core.summary.columns import SeriesColumns
 from rlv_bringup.core.summary.convergence import (
     convergence_block,
     CONVERGENCE_HOLD_S,
@@ -165,6 +166,7 @@ def summarize(timeseries, scenario, wall_time_s, status='ok', message=None):
     if 'dt' not in scenario:
         raise ValueError('scenario dict must give the step "dt" [s]')
     dt = float(scenario['dt'])
+    timeseries = SeriesColumns(timeseries)
     t = timeseries.column('t')
     steps = len(timeseries)
     duration = steps * dt

@@ -71,23 +71,34 @@ def _record_lows(times, env, lowest):
     return np.asarray(kept_t), np.asarray(kept_level)
 
 
+# The exponents tried by `box_cox_exponent`: a grid of 0.01 over [-2, 2].
+BOX_COX_GRID = np.round(np.arange(-2.0, 2.0 + 1e-9, 0.01), 2)
+
+
 def box_cox_exponent(times, levels):
     """The exponent b = 1 - g for which ``(L^b - 1) / b`` (``log L`` at b = 0) is most
-    nearly linear in time (largest R^2 of the least-squares line, b on a grid of 0.01 over
-    [-2, 2]): for ``dL/dt = -c L^g`` exactly ``L^(1-g) / (1-g)`` falls linearly."""
+    nearly linear in time (largest R^2 of the least-squares line, b on `BOX_COX_GRID`; the
+    first of equal ones): for ``dL/dt = -c L^g`` exactly ``L^(1-g) / (1-g)`` falls linearly.
+
+    All exponents at once: with ``tau`` the centred times and ``y`` a centred transform, the
+    line's residual sum of squares is ``sum(y^2) - (tau . y)^2 / (tau . tau)``, computed
+    directly as ``sum((y - slope tau)^2)`` (the least squares of a line with an intercept).
+    """
     x = np.log(levels / levels[0])
-    design = np.column_stack((times - times[0], np.ones_like(times)))
-    best, best_r2 = 0.0, -math.inf
-    for b in np.round(np.arange(-2.0, 2.0 + 1e-9, 0.01), 2):
-        y = x if b == 0.0 else np.expm1(b * x) / b
-        coefficients, *_ = np.linalg.lstsq(design, y, rcond=None)
-        spread = np.sum((y - y.mean()) ** 2)
-        if spread <= 0.0:
-            continue
-        r2 = 1.0 - np.sum((y - design @ coefficients) ** 2) / spread
-        if r2 > best_r2:
-            best, best_r2 = float(b), r2
-    return best
+    tau = (times - times[0]) - np.mean(times - times[0])
+    grid = BOX_COX_GRID[:, None]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        y = np.where(grid == 0.0, x, np.expm1(grid * x) / np.where(grid == 0.0, 1.0, grid))
+    y = y - y.mean(axis=1, keepdims=True)
+    spread = np.sum(y ** 2, axis=1)
+    slope = (y @ tau) / (tau @ tau)
+    residual = np.sum((y - slope[:, None] * tau) ** 2, axis=1)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        r2 = np.where(spread > 0.0, 1.0 - residual / spread, -np.inf)
+    r2 = np.where(np.isnan(r2), -np.inf, r2)
+    if not np.isfinite(r2).any():
+        return 0.0
+    return float(BOX_COX_GRID[int(np.argmax(r2))])
 
 
 def decay_kind(t, error_norm, floor):
