@@ -13,6 +13,7 @@ import pytest
 from rlv_bringup.core import closed_loop, scenarios
 from rlv_bringup.core import summary as summary_mod
 from rlv_bringup.core import timeseries as tsc
+from rlv_bringup.core.summary.columns import SeriesColumns
 from rlv_bringup.core.timeseries import TimeSeries, TimeSeriesError
 
 DT = 0.01
@@ -587,7 +588,6 @@ def test_reference_flight_beta_maximum_is_the_initial_transient(short_reference_
 
 
 def test_summary_columns_are_read_once_and_read_only():
-    from rlv_bringup.core.summary.columns import SeriesColumns
     series = TimeSeries(['t', 'a', 'b'])
     series.append({'t': 0.0, 'a': 1.0, 'b': float('nan')})
     series.append({'t': 0.01, 'a': 2.0, 'b': float('nan')})
