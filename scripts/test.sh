@@ -5,17 +5,32 @@
 #                             node processes over DDS) or `slow` (more than ~20 s), from every
 #                             layer (tests/core, graph, bags, campaign, tools); CI runs all.
 #   scripts/test.sh tests/core   one layer
+# The tests run in RLV_TEST_WORKERS worker processes (pytest-xdist; default: the machine's
+# cores, at most 4; 0: in this process), a test file per worker at a time (--dist loadfile),
+# so each file's module fixtures are built once. Every test holds a ROS domain of its own, so
+# workers never see each other's graphs (tests/conftest.py).
 set -uo pipefail
 marker=()
 if [ "${1:-}" = "--quick" ]; then
   shift
   marker=(-m "not integration and not slow")
 fi
+cores=$(nproc 2>/dev/null || echo 1)
+workers=${RLV_TEST_WORKERS:-$(( cores < 4 ? cores : 4 ))}
+if ! [[ "$workers" =~ ^[0-9]+$ ]]; then
+  echo "test.sh: RLV_TEST_WORKERS must be a whole number of worker processes (0: none), got '$workers'" >&2
+  exit 2
+fi
+parallel=()
+if [ "$workers" -gt 0 ]; then
+  parallel=(-n "$workers" --dist loadfile)
+fi
 source "$(dirname "$0")/env.sh"
 rlv_ensure_setup
 cd "$RLV_ROOT"
 start=$(date +%s)
-python -m pytest "${marker[@]}" "$@"
+echo "test.sh: $workers worker process(es) (RLV_TEST_WORKERS)"
+python -m pytest "${parallel[@]}" "${marker[@]}" "$@"
 rc=$?
 echo "test.sh: pytest exit code $rc after $(( $(date +%s) - start )) s"
 # pytest's own codes mapped to the project's (README, "Exit codes"): 0 all passed,
