@@ -7,7 +7,8 @@
 #   scripts/test.sh tests/core   one layer
 # The tests run in RLV_TEST_WORKERS worker processes (pytest-xdist; default: the machine's
 # cores, at most 4; 0: in this process), a test file per worker at a time (--dist loadfile),
-# so each file's module fixtures are built once. Every test holds a ROS domain of its own, so
+# so each file's module fixtures are built once, the files with slow tests first (the order
+# of tests/conftest.py; --no-loadscope-reorder keeps it). Every test holds a ROS domain of its own, so
 # workers never see each other's graphs (tests/conftest.py).
 set -uo pipefail
 marker=()
@@ -23,7 +24,7 @@ if ! [[ "$workers" =~ ^[0-9]+$ ]]; then
 fi
 parallel=()
 if [ "$workers" -gt 0 ]; then
-  parallel=(-n "$workers" --dist loadfile)
+  parallel=(-n "$workers" --dist loadfile --no-loadscope-reorder)
 fi
 source "$(dirname "$0")/env.sh"
 rlv_ensure_setup

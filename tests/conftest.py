@@ -115,6 +115,24 @@ _SESSION_DOMAIN, _SESSION_LOCK = _acquire_domain()
 os.environ['ROS_DOMAIN_ID'] = str(_SESSION_DOMAIN)
 
 
+def _file_weight(items):
+    """0 for a file with a `slow` test, 1 with an `integration` test, else 2."""
+    marks = {mark.name for item in items for mark in item.iter_markers()}
+    return 0 if 'slow' in marks else 1 if 'integration' in marks else 2
+
+
+def pytest_collection_modifyitems(config, items):
+    """The files with slow tests first, then those with integration tests, then the rest
+    (each group in collection order, each file's tests together and in order): the parallel
+    run (scripts/test.sh, pytest-xdist --dist loadfile --no-loadscope-reorder) hands out
+    files in this order, so no long file starts last while the other workers are idle."""
+    files = {}
+    for item in items:
+        files.setdefault(item.path, []).append(item)
+    weight = {path: _file_weight(file_items) for path, file_items in files.items()}
+    items[:] = sorted(items, key=lambda item: weight[item.path])
+
+
 def pytest_unconfigure(config):
     """Give the session's domain back, remove its lock file and orphaned Fast DDS files."""
     release_domain(_SESSION_LOCK)
