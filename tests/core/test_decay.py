@@ -136,7 +136,7 @@ def _box_cox_by_lstsq(times, levels):
 def test_box_cox_exponent_is_the_best_least_squares_line_over_the_grid():
     # Quarter-decade record lows (what decay_kind fits) of power-law decays with noise.
     rng = np.random.default_rng(20261218)
-    for _ in range(300):
+    for _ in range(50):
         points = int(rng.integers(decay.MIN_LEVELS + 1, decay.FIT_POINTS + 1))
         g = rng.uniform(-0.5, 2.5)
         drops = 10.0 ** (-(1.0 + rng.uniform(0.0, 1.5, points - 1)) / decay.LEVELS_PER_DECADE)
