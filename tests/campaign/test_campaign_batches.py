@@ -119,3 +119,19 @@ def test_a_flight_that_kills_its_worker_is_one_failed_row_its_batch_mates_fly(ca
     assert dispatched['tasks'] >= campaign.runs + len(campaign.scenarios) + 1
     for run in range(campaign.runs):
         assert os.path.isfile(tmp_path / 'cases' / f'case_{run:05d}.yaml')
+
+
+def _worker_environ():
+    names = ('MALLOC_MMAP_THRESHOLD_', 'MALLOC_TRIM_THRESHOLD_', 'OPENBLAS_NUM_THREADS')
+    return {name: os.environ.get(name) for name in names}
+
+
+def test_a_local_cluster_s_workers_keep_flight_sized_arrays_on_the_heap():
+    client, cluster = runner.connect(workers=1)
+    try:
+        (environ,) = client.run(_worker_environ).values()
+    finally:
+        client.close()
+        cluster.close()
+    assert environ == {**runner.WORKER_MALLOC_ENVIRON, 'OPENBLAS_NUM_THREADS': '1'}
+    assert int(environ['MALLOC_MMAP_THRESHOLD_']) >= 32 * 2 ** 20

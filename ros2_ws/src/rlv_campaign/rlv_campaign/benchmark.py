@@ -33,6 +33,7 @@ older checkout: ``OLD/.venv/bin/python path/to/this/benchmark.py`` runs it again
 installed package. Benchmarks report; nothing here asserts a wall-clock figure.
 """
 import argparse
+import contextlib
 import dataclasses
 import json
 import logging
@@ -111,9 +112,12 @@ def start_cluster(workers):
     from distributed import Client, LocalCluster  # noqa: PLC0415 - 0.8 s, benchmark only
     logging.getLogger('distributed').setLevel(logging.ERROR)
     start = time.perf_counter()
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           host='127.0.0.1', dashboard_address='127.0.0.1:0',
-                           silence_logs=logging.ERROR)
+    # A checkout without `runner.worker_environ` starts its workers with Dask's defaults.
+    environ = getattr(runner, 'worker_environ', contextlib.nullcontext)
+    with environ():
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host='127.0.0.1', dashboard_address='127.0.0.1:0',
+                               silence_logs=logging.ERROR)
     client = Client(cluster)
     client.run(_warm)
     return cluster, client, time.perf_counter() - start

@@ -50,6 +50,14 @@ from rlv_campaign.tasks import failed_record, fly_batch, fly_task  # noqa: F401
 # the CLI's input checks (exit 2 before anything starts) would otherwise wait for.
 PROGRESS_PERIOD_S = 2.0
 LOOPBACK = '127.0.0.1'
+# The allocator settings of the worker processes of a LocalCluster started here (Dask sets
+# MALLOC_TRIM_THRESHOLD_=65536, which also stops glibc from raising its mmap threshold: every
+# array above 128 KiB, e.g. each column block of a flight's summary, is then mapped and
+# unmapped again, page by page; a 500 s summary took 330 ms of CPU instead of 120 ms).
+# Arrays up to 32 MiB (glibc's own ceiling for that threshold) come from the heap, and up to
+# 64 MiB of free heap is kept for the next flight. docs/campaigns.md, "Workers".
+WORKER_MALLOC_ENVIRON = {'MALLOC_MMAP_THRESHOLD_': str(32 * 2 ** 20),
+                         'MALLOC_TRIM_THRESHOLD_': str(64 * 2 ** 20)}
 
 
 def prepare_documents(spec, runs=None):
@@ -122,12 +130,21 @@ def connect(workers=None, scheduler=None):
     # port: the default 8787 collides with any other cluster on the machine.
     previous = _set_sigint(signal.SIG_IGN)
     try:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               host=LOOPBACK, dashboard_address=f'{LOOPBACK}:0',
-                               silence_logs=logging.ERROR)
+        with worker_environ():
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   host=LOOPBACK, dashboard_address=f'{LOOPBACK}:0',
+                                   silence_logs=logging.ERROR)
     finally:
         _set_sigint(previous)
     return Client(cluster), cluster
+
+
+def worker_environ():
+    """A Dask config context: worker processes spawned in it get `WORKER_MALLOC_ENVIRON`
+    besides Dask's own pre-spawn variables (one BLAS / OpenMP thread)."""
+    import dask  # noqa: PLC0415 - with distributed, only when a cluster is started
+    key = 'distributed.nanny.pre-spawn-environ'
+    return dask.config.set({key: {**dask.config.get(key, {}), **WORKER_MALLOC_ENVIRON}})
 
 
 def _set_sigint(handler):
