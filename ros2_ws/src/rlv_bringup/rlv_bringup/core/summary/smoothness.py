@@ -27,7 +27,10 @@ STEADY_FROM_S = 15.0
 
 def _finite_prefix(values):
     """The leading rows of ``values`` (n, m) up to the first row with a non-finite value."""
-    bad = np.flatnonzero(~np.all(np.isfinite(values), axis=1))
+    finite = np.isfinite(values)
+    if finite.all():            # the usual case, one contiguous reduction instead of n rows
+        return values
+    bad = np.flatnonzero(~np.all(finite, axis=1))
     return values[:bad[0]] if bad.size else values
 
 
