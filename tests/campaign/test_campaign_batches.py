@@ -126,7 +126,10 @@ def _worker_environ():
     return {name: os.environ.get(name) for name in names}
 
 
-def test_a_local_cluster_s_workers_keep_flight_sized_arrays_on_the_heap():
+def test_a_local_cluster_s_workers_keep_flight_sized_arrays_on_the_heap(monkeypatch):
+    # What an earlier cluster of the same process leaves in its environment (Dask's Nanny
+    # copies its variables there, and the environment overrides Dask's config).
+    monkeypatch.setenv('MALLOC_TRIM_THRESHOLD_', '65536')
     client, cluster = runner.connect(workers=1)
     try:
         (environ,) = client.run(_worker_environ).values()
@@ -135,3 +138,4 @@ def test_a_local_cluster_s_workers_keep_flight_sized_arrays_on_the_heap():
         cluster.close()
     assert environ == {**runner.WORKER_MALLOC_ENVIRON, 'OPENBLAS_NUM_THREADS': '1'}
     assert int(environ['MALLOC_MMAP_THRESHOLD_']) >= 32 * 2 ** 20
+    assert os.environ['MALLOC_TRIM_THRESHOLD_'] == '65536'      # this process's, restored

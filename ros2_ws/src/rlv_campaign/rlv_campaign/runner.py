@@ -24,6 +24,7 @@ while the workers fly, and stores every record as its task completes
 * Retention: after the flights, the K worst runs per scenario are flown again with their
   full time series kept (a flight is deterministic, so the re-flight is that run).
 """
+import contextlib
 import importlib.metadata as metadata
 import json
 import logging
@@ -139,12 +140,30 @@ def connect(workers=None, scheduler=None):
     return Client(cluster), cluster
 
 
+@contextlib.contextmanager
 def worker_environ():
-    """A Dask config context: worker processes spawned in it get `WORKER_MALLOC_ENVIRON`
-    besides Dask's own pre-spawn variables (one BLAS / OpenMP thread)."""
+    """A context in which the worker processes a LocalCluster spawns get
+    `WORKER_MALLOC_ENVIRON` besides Dask's own pre-spawn variables (one BLAS / OpenMP thread).
+
+    Dask lets this process's environment override its config, and each Nanny copies its
+    variables into this process's environment; so a process that started a cluster before
+    (a test session, a notebook) would hand the next cluster Dask's 64 KiB trim threshold. The
+    variables are therefore set in the environment too while the cluster starts, then restored.
+    Other allocator settings: start a cluster of your own and pass ``--scheduler``.
+    """
     import dask  # noqa: PLC0415 - with distributed, only when a cluster is started
     key = 'distributed.nanny.pre-spawn-environ'
-    return dask.config.set({key: {**dask.config.get(key, {}), **WORKER_MALLOC_ENVIRON}})
+    saved = {name: os.environ.get(name) for name in WORKER_MALLOC_ENVIRON}
+    os.environ.update(WORKER_MALLOC_ENVIRON)
+    try:
+        with dask.config.set({key: {**dask.config.get(key, {}), **WORKER_MALLOC_ENVIRON}}):
+            yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def _set_sigint(handler):
