@@ -11,6 +11,7 @@ import signal
 
 import pytest
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+from rlv_common import qos as graph_qos
 from rlv_recorder.core import bag_reader
 from rlv_recorder.replay_node import qos_from_offers
 from ros_helpers import ProcessGroup, python_module
@@ -213,3 +214,7 @@ def test_topic_without_recorded_qos_is_replayed_with_an_offer_every_subscriber_a
     qos = qos_from_offers([])
     assert qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
     assert qos.reliability == ReliabilityPolicy.RELIABLE
+    # Discovery reports depth 0 for a remote publisher: the replay keeps the graph's history,
+    # so that a sample dropped on the way can still be sent again.
+    recorded = {'history': 3, 'depth': 0, 'reliability': 1, 'durability': 1}
+    assert qos_from_offers([recorded]).depth == graph_qos.DATA_DEPTH

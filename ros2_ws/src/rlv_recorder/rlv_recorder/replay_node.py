@@ -61,13 +61,19 @@ from rclpy.duration import Duration  # noqa: E402
 from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rlv_common import qos as graph_qos  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 
 from .core import bag_reader, qos_yaml, replay_plan, stamps  # noqa: E402
 from .recorder_node import message_class  # noqa: E402
 
 NODE_NAME = 'rlv_replay'
-MIN_DEPTH = 100
+# The replay's publishers keep at least the graph's history (rlv_common.qos.DATA_DEPTH):
+# a sample DDS drops on the way (a full shared-memory port while the recorder is
+# descheduled) comes back from the publisher's history only if it is still there when the
+# reader asks; with depth 100 a replay at --rate 4 lost one reliable sample in a loaded test
+# run (docs/recording.md).
+MIN_DEPTH = graph_qos.DATA_DEPTH
 
 
 class SyncTimeout(RuntimeError):
