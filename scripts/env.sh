@@ -81,7 +81,8 @@ export MPLBACKEND=Agg
 # One BLAS / OpenMP thread per process, as Dask gives its workers: the stack's arrays are
 # small, and OpenBLAS's extra threads spin after each call on a core another process (a node
 # of the graph, a campaign worker) needs: a 500 s flight's summary took 250 ms of CPU with
-# them and 120 ms without, with the same figures (docs/architecture.md, "The compiled per-step path").
+# them and 120 ms without, with the same figures (docs/architecture.md, "The compiled
+# per-step path").
 export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 export MKL_NUM_THREADS="${MKL_NUM_THREADS:-1}"

@@ -8,8 +8,8 @@
 # The tests run in RLV_TEST_WORKERS worker processes (pytest-xdist; default: the machine's
 # cores, at most 4; 0: in this process), a test file per worker at a time (--dist loadfile),
 # so each file's module fixtures are built once, the files with slow tests first (the order
-# of tests/conftest.py; --no-loadscope-reorder keeps it). Every test holds a ROS domain of its own, so
-# workers never see each other's graphs (tests/conftest.py).
+# of tests/conftest.py; --no-loadscope-reorder keeps it). Every test holds a ROS domain of
+# its own, so workers never see each other's graphs (tests/conftest.py).
 set -uo pipefail
 marker=()
 if [ "${1:-}" = "--quick" ]; then

@@ -56,7 +56,7 @@ LOOPBACK = '127.0.0.1'
 # array above 128 KiB, e.g. each column block of a flight's summary, is then mapped and
 # unmapped again, page by page; a 500 s summary took 330 ms of CPU instead of 120 ms).
 # Arrays up to 32 MiB (glibc's own ceiling for that threshold) come from the heap, and up to
-# 64 MiB of free heap is kept for the next flight. docs/campaigns.md, "Workers".
+# 64 MiB of free heap is kept for the next flight (docs/campaigns.md, "Worker settings").
 WORKER_MALLOC_ENVIRON = {'MALLOC_MMAP_THRESHOLD_': str(32 * 2 ** 20),
                          'MALLOC_TRIM_THRESHOLD_': str(64 * 2 ** 20)}
 
@@ -148,7 +148,8 @@ def worker_environ():
     Dask lets this process's environment override its config, and each Nanny copies its
     variables into this process's environment; so a process that started a cluster before
     (a test session, a notebook) would hand the next cluster Dask's 64 KiB trim threshold. The
-    variables are therefore set in the environment too while the cluster starts, then restored.
+    variables are therefore set in the environment too while the cluster starts, then restored
+    (the config entry is still needed: Dask only passes on the variables its config names).
     Other allocator settings: start a cluster of your own and pass ``--scheduler``.
     """
     import dask  # noqa: PLC0415 - with distributed, only when a cluster is started
